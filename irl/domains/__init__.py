@@ -1,0 +1,1 @@
+"""Domain MDPs: UAV reconnaissance grid and ball sorting (no MuJoCo here)."""
