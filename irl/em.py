@@ -1,0 +1,160 @@
+"""Hidden Data EM (paper Sec. 3.3): MaxEnt IRL with the hidden parts filled in by expectation.
+
+E-step (Sec. 3.3.1, Eq. 5): exact posterior feature counts of the completions
+of each observed trajectory under the current weights (forward-backward).
+M-step (Sec. 3.3.2, Eq. 10): MaxEnt IRL matching those counts, warm-started
+from the current weights. All restarts run side by side as one batch.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .inference import posterior_from_log_policy
+from .maxent import maxent_irl, solve_dual
+from .mdp import MDP, check_weights
+from .planning import _rewards, causal_entropy, soft_backward
+from .trajectory import as_observations
+
+SELECTIONS = ("likelihood", "entropy")
+
+
+@dataclass
+class EMResult:
+    """Outcome of :func:`hidden_data_em` for the selected restart.
+
+    ``history`` holds one dict per iteration of the selected restart:
+    ``{"weights", "log_likelihood"}`` where ``log_likelihood`` is that of the
+    weights *before* the iteration's M-step. ``restart_*`` arrays cover all restarts.
+    """
+
+    weights: np.ndarray
+    iterations: int
+    log_likelihood: float
+    entropy: float
+    converged: bool
+    history: list = field(repr=False, default_factory=list)
+    restart: int = 0
+    restart_weights: np.ndarray = field(repr=False, default=None)
+    restart_log_likelihood: np.ndarray = field(repr=False, default=None)
+    restart_entropy: np.ndarray = field(repr=False, default=None)
+    restart_iterations: np.ndarray = field(repr=False, default=None)
+
+
+def hidden_data_em(
+    mdp: MDP,
+    trajectories,
+    restarts: int = 10,
+    seed: int = 0,
+    *,
+    select: str = "likelihood",
+    init=None,
+    init_scale: float = 1.0,
+    max_iter: int = 100,
+    tol: float = 1e-5,
+    l2: float = 0.0,
+    m_step_tol: float = 1e-8,
+) -> EMResult:
+    """Hidden Data EM.
+
+    Parameters
+    ----------
+    mdp, trajectories
+        The MDP and the partially observed trajectories (sets, ``None``, soft evidence).
+    restarts : int
+        Independent runs from ``uniform(-init_scale, init_scale)`` weights (seeded by
+        ``seed``); ``init`` ``[K]`` or ``[restarts, K]`` gives the starts instead.
+    select : {"likelihood", "entropy"}
+        Which restart to return. ``"likelihood"`` (default) keeps the highest
+        observed-data log-likelihood, the quantity EM ascends; by Theorem 1 the
+        maximum-likelihood weights are also the maximum-entropy ones among the
+        fixed points, but comparing raw entropies across restarts favours
+        uncommitted fixed points (``w`` near 0 has the most entropy and may fit
+        the data badly). ``"entropy"`` keeps the highest causal entropy of the
+        learned policy, as the paper does.
+    max_iter, tol
+        EM stops for a restart when no weight moves by more than ``tol`` in an
+        iteration (or after ``max_iter`` iterations).
+    l2, m_step_tol
+        Ridge penalty and gradient tolerance of each M-step (see :func:`maxent_irl`).
+
+    With nothing hidden the E-step does not depend on the weights, so EM is a
+    single MaxEnt solve: we return :func:`maxent_irl`'s weights directly.
+    """
+    if select not in SELECTIONS:
+        raise ValueError(f"select must be one of {SELECTIONS}, got {select!r}")
+    if restarts < 1:
+        raise ValueError(f"restarts must be >= 1, got {restarts}")
+    obs = as_observations(mdp, trajectories)
+    K = mdp.n_features
+
+    if obs.fully_observed:
+        res = maxent_irl(mdp, obs, l2=l2, tol=m_step_tol)
+        ll = _log_likelihood(mdp, res.weights[None], obs)
+        ent = causal_entropy(mdp, res.weights)
+        return EMResult(
+            weights=res.weights,
+            iterations=1,
+            log_likelihood=float(ll[0]),
+            entropy=ent,
+            converged=True,
+            history=[{"weights": res.weights.copy(), "log_likelihood": float(ll[0])}],
+            restart=0,
+            restart_weights=res.weights[None].copy(),
+            restart_log_likelihood=ll,
+            restart_entropy=np.array([ent]),
+            restart_iterations=np.array([1]),
+        )
+
+    if init is None:
+        rng = np.random.default_rng(seed)
+        W = rng.uniform(-init_scale, init_scale, size=(restarts, K))
+    else:
+        W = check_weights(mdp, init, batch=True)
+        W = np.array(np.broadcast_to(np.atleast_2d(W), (restarts, K)), dtype=float)
+
+    active = np.ones(restarts, dtype=bool)
+    iterations = np.zeros(restarts, dtype=int)
+    history = [[] for _ in range(restarts)]
+    for _ in range(max_iter):
+        idx = np.flatnonzero(active)
+        Wa = W[idx]
+        log_pi, _ = soft_backward(mdp, _rewards(mdp, Wa))
+        post = posterior_from_log_policy(mdp, log_pi, obs)  # E-step (Eq. 5)
+        ll = post.log_likelihood.sum(axis=0)
+        W_new, _ = solve_dual(mdp, post.features, post.initial, Wa, l2=l2, tol=m_step_tol)
+        for j, r in enumerate(idx):
+            history[r].append({"weights": Wa[j].copy(), "log_likelihood": float(ll[j])})
+        moved = np.abs(W_new - Wa).max(axis=1)
+        W[idx] = W_new
+        iterations[idx] += 1
+        active[idx[moved <= tol]] = False
+        if not active.any():
+            break
+
+    ll = _log_likelihood(mdp, W, obs)
+    entropy = np.array([causal_entropy(mdp, w) for w in W])
+    for r in range(restarts):
+        history[r].append({"weights": W[r].copy(), "log_likelihood": float(ll[r])})
+    score = ll if select == "likelihood" else entropy
+    best = int(np.argmax(score))
+    return EMResult(
+        weights=W[best].copy(),
+        iterations=int(iterations[best]),
+        log_likelihood=float(ll[best]),
+        entropy=float(entropy[best]),
+        converged=not active[best],
+        history=history[best],
+        restart=best,
+        restart_weights=W,
+        restart_log_likelihood=ll,
+        restart_entropy=entropy,
+        restart_iterations=iterations,
+    )
+
+
+def _log_likelihood(mdp: MDP, W: np.ndarray, obs) -> np.ndarray:
+    log_pi, _ = soft_backward(mdp, _rewards(mdp, W))
+    return posterior_from_log_policy(mdp, log_pi, obs).log_likelihood.sum(axis=0)

@@ -1,0 +1,147 @@
+"""Exact posterior inference over what was hidden (the E-step, paper Sec. 3.3.1).
+
+The trajectory distribution is ``p0(s_0) prod_t pi_t(a_t|s_t) T(s_{t+1}|s_t,a_t)``
+with ``pi`` the soft policy of the current weights. Forward-backward over the
+evidence of each step gives the exact posterior marginals ``P(s_t, a_t | Y)``,
+hence the posterior feature expectation of Eq. 5, in time linear in ``H`` and in
+the number of non-zero transitions, for all trajectories at once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .mdp import MDP, check_weights
+from .planning import _rewards, feature_counts, model_expected_features, soft_backward
+from .trajectory import Observations, as_observations
+
+_LOG_FLOOR = np.log(1e-300)
+
+
+@dataclass(frozen=True)
+class Posterior:
+    """Result of :func:`posterior`.
+
+    ``features``: mean posterior feature counts ``[K]`` (or ``[B, K]``);
+    ``initial``: mean posterior of ``s_0`` ``[S]`` (or ``[S, B]``);
+    ``log_likelihood``: per trajectory ``[N]`` (or ``[N, B]``).
+    """
+
+    features: np.ndarray
+    initial: np.ndarray
+    log_likelihood: np.ndarray
+
+
+def _impossible(scale: np.ndarray, step: int, what: str):
+    bad = np.argwhere(~(scale > 0))
+    n = int(bad[0][0])
+    return ValueError(
+        f"trajectory {n}: the observation at step {step} ({what}) has zero probability "
+        "under the MDP and the current policy"
+    )
+
+
+def posterior_from_log_policy(mdp: MDP, log_pi: np.ndarray, obs: Observations) -> Posterior:
+    """Forward-backward for a log-policy ``[H, A, S, ...]`` (trailing batch optional)."""
+    H, A, S = mdp.horizon, mdp.n_actions, mdp.n_states
+    extra = log_pi.shape[3:]
+    nb = len(extra)
+    N = obs.n_trajectories
+    # Floor probabilities that underflow (huge weights) so that only the MDP's structure
+    # (transitions, initial state, inapplicable actions) can make an observation impossible.
+    pi = np.exp(np.maximum(log_pi, _LOG_FLOOR))
+    if not mdp._all_applicable:
+        pi *= mdp.applicable.T.reshape((1, A, S) + (1,) * len(log_pi.shape[3:]))
+    # broadcast shapes: states [S, N, *B], joint [A, S, N, *B]
+    Es = obs.state_ev.reshape(obs.state_ev.shape + (1,) * nb)  # [H+1, S, N, 1..]
+    Ga = obs.action_ev.reshape((H, A, 1, N) + (1,) * nb)  # [H, A, 1, N, 1..]
+    pit = pi.reshape((H, A, S, 1) + extra)  # [H, A, S, 1, *B]
+
+    alpha = np.empty((H + 1, S, N) + extra)
+    log_c = np.zeros((N,) + extra)
+    a0 = mdp.initial.reshape((S, 1) + (1,) * nb) * Es[0]
+    a0 = np.broadcast_to(a0, (S, N) + extra)
+    c = a0.sum(axis=0)
+    if not np.all(c > 0):
+        raise _impossible(c, 0, "state")
+    alpha[0] = a0 / c
+    log_c += np.log(c)
+    for t in range(H):
+        joint = alpha[t][None] * pit[t] * Ga[t]  # [A, S, N, *B]
+        c = joint.sum(axis=(0, 1))
+        if not np.all(c > 0):
+            raise _impossible(c, t, "action")
+        nxt = mdp.push_forward(joint) * Es[t + 1]
+        c = nxt.sum(axis=0)
+        if not np.all(c > 0):
+            raise _impossible(c, t + 1, "state")
+        alpha[t + 1] = nxt / c
+        log_c += np.log(c)
+
+    occupancy = np.zeros((A, S) + extra)
+    beta = np.ones((S, N) + extra)
+    for t in range(H - 1, -1, -1):
+        ahead = mdp.expect_next(Es[t + 1] * beta)  # [A, S, N, *B]
+        gamma = alpha[t][None] * pit[t] * Ga[t] * ahead
+        gamma /= gamma.sum(axis=(0, 1), keepdims=True)
+        occupancy += gamma.sum(axis=2)
+        beta = (pit[t] * Ga[t] * ahead).sum(axis=0)
+        beta /= beta.max(axis=0, keepdims=True)
+    occupancy /= N
+    initial = _smoothed_initial(alpha[0], beta)  # beta is now beta_0
+    return Posterior(feature_counts(mdp, occupancy), initial, log_c)
+
+
+def _smoothed_initial(alpha0: np.ndarray, beta0: np.ndarray) -> np.ndarray:
+    post = alpha0 * beta0
+    post /= post.sum(axis=0, keepdims=True)
+    return post.mean(axis=1)
+
+
+def posterior(mdp: MDP, weights, trajectories) -> Posterior:
+    """Exact posterior feature expectations, initial-state posterior and log-likelihoods.
+
+    ``weights`` may be ``[K]`` or a batch ``[B, K]`` (e.g. EM restarts).
+    """
+    w = check_weights(mdp, weights, batch=True)
+    obs = as_observations(mdp, trajectories)
+    log_pi, _ = soft_backward(mdp, _rewards(mdp, w))
+    return posterior_from_log_policy(mdp, log_pi, obs)
+
+
+def expected_features(mdp: MDP, weights, trajectories=None) -> np.ndarray:
+    """Expected feature counts ``[K]``.
+
+    Without ``trajectories``: ``sum_t E[phi(s_t, a_t)]`` under ``mdp.initial``, the
+    soft policy of ``weights`` and ``T``. With ``trajectories``: the E-step of
+    Sec. 3.3.1 (Eq. 5) — the mean over trajectories of the exact posterior
+    expectation of the feature counts given what was observed.
+    """
+    if trajectories is None:
+        return model_expected_features(mdp, weights)
+    return posterior(mdp, weights, trajectories).features
+
+
+def observed_log_likelihood(mdp: MDP, weights, trajectories) -> float:
+    """``sum_n log P(Y_n; w)``: log-probability of what was observed (forward algorithm)."""
+    return float(posterior(mdp, weights, trajectories).log_likelihood.sum(axis=0))
+
+
+def empirical_initial(mdp: MDP, obs: Observations) -> np.ndarray:
+    """Mean over trajectories of ``p0(s) e_0(s)`` normalised: the data's start distribution."""
+    prior = mdp.initial[:, None] * obs.state_ev[0]
+    z = prior.sum(axis=0)
+    if not np.all(z > 0):
+        raise _impossible(z, 0, "state")
+    return (prior / z).mean(axis=1)
+
+
+__all__ = [
+    "Posterior",
+    "empirical_initial",
+    "expected_features",
+    "observed_log_likelihood",
+    "posterior",
+]

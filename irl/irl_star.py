@@ -1,0 +1,122 @@
+"""IRL* baseline (Bogert & Doshi 2014, single-expert form), as described by the paper's authors.
+
+Gradient-free (Nelder-Mead) search over the weights minimising
+
+    -qbar(w) + || mu_pi(w) - mu_E ||_2 (1 + exp(qbar(w))),
+
+where ``qbar`` is the mean hard-max ``Q_t(s, a)`` over the observed state-action
+pairs (for an action seen only as a set, the best member), ``mu_E`` the feature
+counts of what was observed and ``mu_pi`` those of the optimal policy counted
+over the observable pairs only. The authors' code sums ``Q n`` and estimates
+``mu_pi`` from sampled rollouts; we average (so ``exp`` stays finite) and compute
+``mu_pi`` exactly. It needs the same occluded set in every trajectory.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import minimize
+
+from .inference import empirical_initial
+from .maxent import IRLResult, masked_mdp, observed_feature_counts
+from .mdp import MDP, check_weights
+from .planning import _rewards, feature_counts, forward_occupancy, hard_backward
+from .trajectory import Trajectory, as_observations
+
+
+def occluded_states(trajectory: Trajectory, n_states: int) -> frozenset:
+    """States that this trajectory's occluded steps could be in (empty if none is occluded)."""
+    if trajectory.soft:
+        raise ValueError("IRL* needs set-valued observations, not likelihoods")
+    out: set[int] = set()
+    for s in trajectory.states:
+        if s is None:
+            out.update(range(n_states))
+        elif isinstance(s, frozenset):
+            out.update(s)
+    return frozenset(out)
+
+
+def common_occlusion(trajectories, n_states: int) -> frozenset:
+    """The occluded state set shared by all trajectories; ValueError if it differs."""
+    seen: frozenset | None = None
+    for i, traj in enumerate(trajectories):
+        hidden = occluded_states(traj, n_states)
+        if not hidden:
+            continue
+        if seen is None:
+            seen, first = hidden, i
+        elif hidden != seen:
+            raise ValueError(
+                f"IRL* is not applicable: trajectory {i} is occluded over a different set of "
+                f"states than trajectory {first}; it needs the same occlusion in every trajectory"
+            )
+    return seen or frozenset()
+
+
+def irl_star(
+    mdp: MDP,
+    trajectories,
+    visible=None,
+    *,
+    seed: int = 0,
+    init=None,
+    maxiter: int | None = None,
+) -> IRLResult:
+    """IRL* from partially observed trajectories.
+
+    ``visible`` (bool ``[S, A]`` or ``[S, A, K]``) defaults to "every pair whose state
+    is outside the common occluded set". Starts from ``uniform(0, 1)`` weights
+    (seeded), as the authors' code does, unless ``init`` is given.
+    """
+    trajectories = [trajectories] if isinstance(trajectories, Trajectory) else list(trajectories)
+    hidden = common_occlusion(trajectories, mdp.n_states)
+    obs = as_observations(mdp, trajectories)
+    if visible is None and hidden:
+        visible = np.ones((mdp.n_states, mdp.n_actions), dtype=bool)
+        visible[sorted(hidden)] = False
+    learn = masked_mdp(mdp, visible)
+    mu_e = observed_feature_counts(learn, obs)
+    q0 = empirical_initial(mdp, obs)
+
+    # observed pairs: (t, state, candidate-action mask) for steps whose state is known
+    H = mdp.horizon
+    st_known = obs.state_ev[:H].sum(axis=1) == 1  # [H, N] single state
+    t_idx, n_idx = np.nonzero(st_known)
+    s_idx = obs.state_ev[t_idx, :, n_idx].argmax(axis=1)
+    a_mask = obs.action_ev[t_idx, :, n_idx] > 0  # [P, A]
+    n_pairs = max(len(t_idx), 1)
+
+    def objective(w):
+        Q, _ = hard_backward(mdp, _rewards(mdp, w))  # [H, A, S]
+        q_obs = np.where(a_mask, Q[t_idx, :, s_idx], -np.inf).max(axis=1)
+        qbar = float(np.sum(q_obs)) / n_pairs
+        policy = _greedy(Q)
+        mu_pi = feature_counts(learn, forward_occupancy(learn, policy, q0))
+        gap = float(np.linalg.norm(mu_pi - mu_e))
+        return -qbar + gap * (1.0 + np.exp(min(qbar, 50.0)))
+
+    rng = np.random.default_rng(seed)
+    w0 = rng.uniform(0.0, 1.0, mdp.n_features) if init is None else check_weights(mdp, init)
+    res = minimize(
+        objective,
+        w0,
+        method="Nelder-Mead",
+        options={
+            "maxiter": maxiter or 400 * mdp.n_features,
+            "xatol": 1e-4,
+            "fatol": 1e-8,
+            "adaptive": True,
+        },
+    )
+    return IRLResult(np.asarray(res.x), bool(res.success), str(res.message), int(res.nit), mu_e)
+
+
+def _greedy(Q: np.ndarray, atol: float = 1e-9) -> np.ndarray:
+    """One-hot greedy policy ``[H, A, S]`` from ``Q [H, A, S]`` (ties to the lowest action)."""
+    V = Q.max(axis=1, keepdims=True)
+    best = (Q >= V - atol * np.maximum(1.0, np.abs(V))).argmax(axis=1)  # [H, S]
+    H, A, S = Q.shape
+    pi = np.zeros_like(Q)
+    pi[np.arange(H)[:, None], best, np.arange(S)[None, :]] = 1.0
+    return pi

@@ -1,0 +1,182 @@
+"""Maximum (causal) entropy IRL: the convex dual (paper Eq. 4) and its solver.
+
+The dual of the maximum causal entropy program, given target feature counts
+``mu`` and the data's start distribution ``q0``, is
+
+    f(w) = q0 . V_0(w) - w . mu  (+ l2/2 |w|^2),    grad f = mu_model(w; q0) - mu,
+
+with ``V_0`` the soft values of :func:`irl.planning.soft_backward`. ``f`` is convex,
+so L-BFGS (scipy) finds the weights whose soft policy matches ``mu``; the
+M-step of the EM (Eq. 10) is the same solve with the E-step's ``mu``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import minimize
+
+from .inference import empirical_initial
+from .mdp import MDP, check_weights
+from .planning import _rewards, feature_counts, forward_occupancy, soft_backward
+from .trajectory import Observations, as_observations
+
+
+@dataclass
+class IRLResult:
+    """Learned weights and how the solver ended."""
+
+    weights: np.ndarray
+    success: bool
+    message: str
+    n_iterations: int = 0
+    #: the feature counts the solver matched (empirical, or E-step)
+    target_features: np.ndarray = field(default=None, repr=False)
+
+
+def masked_mdp(mdp: MDP, visible) -> MDP:
+    """A copy of ``mdp`` whose features are zero outside ``visible`` ``[S, A]`` or ``[S, A, K]``."""
+    if visible is None:
+        return mdp
+    vis = np.asarray(visible)
+    if vis.dtype != bool:
+        raise ValueError(f"visible must be a bool array, got dtype {vis.dtype}")
+    S, A, K = mdp.n_states, mdp.n_actions, mdp.n_features
+    if vis.shape == (S, A):
+        vis = vis[:, :, None]
+    elif vis.shape != (S, A, K):
+        raise ValueError(f"visible must have shape [S, A]=({S}, {A}) or [S, A, K], got {vis.shape}")
+    masked = mdp._copy()
+    masked.features = mdp.features * vis
+    masked._F = np.ascontiguousarray(masked.features.transpose(1, 0, 2).reshape(-1, K))
+    return masked
+
+
+def observed_feature_counts(mdp: MDP, obs: Observations) -> np.ndarray:
+    """Mean per-trajectory feature counts over what was observed (hidden parts ignored).
+
+    At a step whose state or action is a set (or unknown), feature ``k`` is
+    counted only if it takes the same value for every candidate pair; otherwise
+    that step is ignored for ``k`` -- the paper's "MaxEnt IRL" baseline.
+    """
+    H, N = mdp.horizon, obs.n_trajectories
+    F = mdp.features
+    if obs.fully_observed:
+        s = obs.state_ev[:H].argmax(axis=1)  # [H, N]
+        a = obs.action_ev.argmax(axis=1)
+        return F[s, a].sum(axis=(0, 1)) / N
+    total = np.zeros(mdp.n_features)
+    for n in range(N):
+        for t in range(H):
+            ss = np.flatnonzero(obs.state_ev[t, :, n])
+            aa = np.flatnonzero(obs.action_ev[t, :, n])
+            vals = F[np.ix_(ss, aa)].reshape(-1, mdp.n_features)
+            known = vals.max(axis=0) == vals.min(axis=0)
+            total += np.where(known, vals[0], 0.0)
+    return total / N
+
+
+def _dual_and_grad(mdp: MDP, W: np.ndarray, mu: np.ndarray, q0: np.ndarray, l2: float):
+    """Batched dual: ``W`` ``[B, K]``, ``mu`` ``[B, K]``, ``q0`` ``[S, B]``."""
+    log_pi, V = soft_backward(mdp, _rewards(mdp, W))
+    mu_model = feature_counts(mdp, forward_occupancy(mdp, np.exp(log_pi), q0))
+    f = float(np.einsum("sb,sb->", q0, V[0]) - np.einsum("bk,bk->", W, mu))
+    g = mu_model - mu
+    if l2:
+        f += 0.5 * l2 * float(np.sum(W * W))
+        g = g + l2 * W
+    return f, g
+
+
+#: Box bound on every weight. The dual has no finite minimiser when the target counts lie on
+#: the boundary of (or outside) what the MDP can produce -- e.g. a feature never observed,
+#: or the "ignore hidden parts" baseline's counts -- and the weights would run off to
+#: infinity; the box keeps them (and the policies) finite.
+MAX_WEIGHT = 100.0
+
+
+def solve_dual(
+    mdp: MDP,
+    mu,
+    q0,
+    w0,
+    l2: float = 0.0,
+    tol: float = 1e-8,
+    maxiter: int = 500,
+    max_weight: float = MAX_WEIGHT,
+):
+    """Minimise the MaxEnt dual for one (``mu [K]``) or a batch (``mu [B, K]``) of targets.
+
+    ``q0`` is ``[S]`` or ``[S, B]``; ``w0`` the starting weights, same shape as ``mu``.
+    L-BFGS-B within ``|w_k| <= max_weight``; stops when the largest projected
+    gradient entry (a feature-count mismatch) is below ``tol`` or ``f`` stops
+    decreasing. Returns ``(weights, OptimizeResult)``.
+    """
+    mu = np.atleast_2d(np.asarray(mu, dtype=float))
+    B, K = mu.shape
+    q0 = np.asarray(q0, dtype=float)
+    q0 = np.repeat(q0[:, None], B, axis=1) if q0.ndim == 1 else q0
+    w0 = np.atleast_2d(np.asarray(w0, dtype=float)).reshape(B, K)
+
+    def fun(x):
+        f, g = _dual_and_grad(mdp, x.reshape(B, K), mu, q0, l2)
+        return f, g.ravel()
+
+    res = minimize(
+        fun,
+        np.clip(w0.ravel(), -max_weight, max_weight),
+        jac=True,
+        method="L-BFGS-B",
+        bounds=[(-max_weight, max_weight)] * (B * K),
+        options={"gtol": tol, "ftol": 1e-15, "maxiter": maxiter, "maxcor": 20},
+    )
+    return res.x.reshape(B, K), res
+
+
+def maxent_irl(
+    mdp: MDP,
+    trajectories,
+    visible=None,
+    *,
+    init=None,
+    l2: float = 0.0,
+    tol: float = 1e-8,
+    maxiter: int = 500,
+    max_weight: float = MAX_WEIGHT,
+) -> IRLResult:
+    """Maximum causal entropy IRL from (partially) observed trajectories.
+
+    Parameters
+    ----------
+    mdp : MDP
+    trajectories : list of Trajectory
+        Hidden steps are ignored: a feature enters the empirical counts at a step
+        only where it is determined by what was observed.
+    visible : bool ``[S, A]`` (or ``[S, A, K]``), optional
+        The pairs an observer can see. The model's expectation then counts only
+        visible pairs (we solve the dual on the MDP whose features are masked to
+        ``visible``), so features that fire only where nothing is seen get no
+        gradient and keep their initial weight -- the paper's "MaxEnt IRL"
+        baseline, as the authors coded it. With full observation and
+        ``visible=None`` this is ordinary maximum causal entropy IRL.
+    init : array ``[K]``, optional
+        Starting weights (default zeros).
+    l2 : float
+        Optional ridge penalty ``l2/2 |w|^2`` (default 0).
+    tol : float
+        Stop when every feature-count mismatch is below ``tol`` (L-BFGS ``gtol``).
+    max_weight : float
+        Box bound on each weight (see :data:`MAX_WEIGHT`).
+
+    Returns
+    -------
+    IRLResult with ``.weights`` (signed).
+    """
+    obs = as_observations(mdp, trajectories)
+    learn = masked_mdp(mdp, visible)
+    mu = observed_feature_counts(learn, obs)
+    q0 = empirical_initial(mdp, obs)
+    w0 = np.zeros(mdp.n_features) if init is None else check_weights(mdp, init)
+    W, res = solve_dual(learn, mu, q0, w0, l2=l2, tol=tol, maxiter=maxiter, max_weight=max_weight)
+    return IRLResult(W[0], bool(res.success), str(res.message), int(res.nit), mu)

@@ -1,0 +1,204 @@
+"""Finite-horizon tabular MDP with state-action features (dense or sparse transitions)."""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+_ROW_TOL = 1e-8
+
+
+class MDP:
+    """A finite-horizon MDP whose reward is linear in state-action features.
+
+    Parameters
+    ----------
+    transition : ndarray ``[S, A, S]`` or scipy.sparse matrix ``(S*A, S)``
+        ``T(s' | s, a)``. A sparse matrix has row ``s*A + a``. Every row sums to 1.
+    features : ndarray ``[S, A, K]``
+        ``phi(s, a)``; the reward is ``r(s, a) = phi(s, a) @ w``.
+    initial : ndarray ``[S]``
+        Distribution of the first state.
+    horizon : int
+        ``H``, the number of actions in a trajectory (so ``H + 1`` states).
+    applicable : bool ndarray ``[S, A]``, optional
+        Which actions can be taken where. Every policy gives inapplicable actions
+        probability 0; every state needs at least one applicable action. Rows of
+        ``transition`` for inapplicable pairs must still be distributions (they
+        are never used).
+
+    Notes
+    -----
+    Internally everything is stored action-major (row ``a*S + s``), so that
+    reductions over actions run over a short *leading* axis of ``[A, S]``
+    arrays, which numpy does far faster than over a short trailing one.
+    """
+
+    def __init__(self, transition, features, initial, horizon, applicable=None):
+        features = np.asarray(features, dtype=float)
+        if features.ndim != 3:
+            raise ValueError(f"features must have shape [S, A, K], got shape {features.shape}")
+        n_states, n_actions, n_features = features.shape
+        if min(n_states, n_actions, n_features) < 1:
+            raise ValueError(f"features must be non-empty, got shape {features.shape}")
+        if not np.all(np.isfinite(features)):
+            raise ValueError("features contain NaN or inf")
+        self.n_states, self.n_actions, self.n_features = n_states, n_actions, n_features
+
+        self._T = self._validate_transition(transition)  # (A*S, S), action-major
+        self._TT = self._T.T.tocsr() if sp.issparse(self._T) else self._T.T
+
+        initial = np.asarray(initial, dtype=float)
+        if initial.shape != (n_states,):
+            raise ValueError(f"initial must have shape [S]=({n_states},), got {initial.shape}")
+        if not np.all(np.isfinite(initial)) or np.any(initial < 0):
+            raise ValueError("initial must be finite and non-negative")
+        if abs(initial.sum() - 1.0) > _ROW_TOL:
+            raise ValueError(f"initial must sum to 1, sums to {initial.sum():.12g}")
+
+        if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)):
+            raise ValueError(f"horizon must be an integer, got {horizon!r}")
+        if horizon < 1:
+            raise ValueError(f"horizon must be >= 1, got {horizon}")
+
+        if applicable is None:
+            applicable = np.ones((n_states, n_actions), dtype=bool)
+        applicable = np.asarray(applicable)
+        if applicable.shape != (n_states, n_actions):
+            raise ValueError(
+                f"applicable must have shape [S, A]=({n_states}, {n_actions}), "
+                f"got {applicable.shape}"
+            )
+        if applicable.dtype != bool:
+            raise ValueError(f"applicable must be a bool array, got dtype {applicable.dtype}")
+        empty = np.flatnonzero(~applicable.any(axis=1))
+        if empty.size:
+            raise ValueError(f"states {empty[:10].tolist()} have no applicable action")
+
+        self.features = features
+        self.initial = initial
+        self.horizon = int(horizon)
+        self.applicable = applicable
+        # action-major copies used by the algorithms
+        self._F = np.ascontiguousarray(features.transpose(1, 0, 2).reshape(-1, n_features))
+        self._log_mask = np.where(applicable.T, 0.0, -np.inf)  # [A, S]
+        self._all_applicable = bool(applicable.all())
+
+    # ------------------------------------------------------------------ validation
+    def _validate_transition(self, transition):
+        S, A = self.n_states, self.n_actions
+        if sp.issparse(transition):
+            if transition.shape != (S * A, S):
+                raise ValueError(
+                    f"sparse transition must have shape (S*A, S)=({S * A}, {S}), "
+                    f"got {transition.shape}"
+                )
+            T = sp.csr_matrix(transition, dtype=float)
+            T.sum_duplicates()
+            if not np.all(np.isfinite(T.data)):
+                raise ValueError("transition contains NaN or inf")
+            if np.any(T.data < 0):
+                raise ValueError("transition has negative entries")
+            rows = np.asarray(T.sum(axis=1)).ravel()
+            # rows are s*A + a; reorder to a*S + s
+            order = (np.arange(S)[None, :] * A + np.arange(A)[:, None]).ravel()
+            T = T[order]
+            rows = rows[order]
+        else:
+            T = np.asarray(transition, dtype=float)
+            if T.shape != (S, A, S):
+                raise ValueError(
+                    f"transition must have shape [S, A, S]=({S}, {A}, {S}), got {T.shape}"
+                )
+            if not np.all(np.isfinite(T)):
+                raise ValueError("transition contains NaN or inf")
+            if np.any(T < 0):
+                raise ValueError("transition has negative entries")
+            T = np.ascontiguousarray(T.transpose(1, 0, 2).reshape(A * S, S))
+            rows = T.sum(axis=1)
+        bad = np.flatnonzero(np.abs(rows - 1.0) > _ROW_TOL)
+        if bad.size:
+            a, s = divmod(int(bad[0]), S)
+            raise ValueError(
+                f"transition rows must sum to 1: {bad.size} rows do not, e.g. "
+                f"T[s={s}, a={a}, :] sums to {rows[bad[0]]:.12g}"
+            )
+        return T
+
+    # ------------------------------------------------------------------ helpers
+    @property
+    def sparse(self) -> bool:
+        """True when transitions are stored as a sparse matrix."""
+        return sp.issparse(self._T)
+
+    @property
+    def transition(self):
+        """``T`` as given: dense ``[S, A, S]`` or sparse ``(S*A, S)`` with row ``s*A + a``."""
+        S, A = self.n_states, self.n_actions
+        order = (np.arange(A)[None, :] * S + np.arange(S)[:, None]).ravel()
+        if self.sparse:
+            return self._T[order]
+        return self._T[order].reshape(S, A, S)
+
+    def expect_next(self, values: np.ndarray) -> np.ndarray:
+        """``sum_s' T(s'|s,a) values[s', ...]`` as ``[A, S, ...]`` for ``values`` ``[S, ...]``."""
+        flat = values.reshape(self.n_states, -1)
+        out = self._T @ flat
+        return np.asarray(out).reshape((self.n_actions, self.n_states) + values.shape[1:])
+
+    def push_forward(self, mass: np.ndarray) -> np.ndarray:
+        """``sum_{s,a} mass[a, s, ...] T(s'|s,a)`` as ``[S, ...]`` for ``mass`` ``[A, S, ...]``."""
+        flat = mass.reshape(self.n_actions * self.n_states, -1)
+        out = self._TT @ flat
+        return np.asarray(out).reshape((self.n_states,) + mass.shape[2:])
+
+    def reward(self, weights: np.ndarray) -> np.ndarray:
+        """``r(s, a) = phi(s, a) @ w`` as ``[S, A]``."""
+        w = check_weights(self, weights)
+        return (self._F @ w).reshape(self.n_actions, self.n_states).T
+
+    def with_horizon(self, horizon: int) -> MDP:
+        """A copy with another horizon."""
+        return self._copy(horizon=horizon)
+
+    def with_initial(self, initial) -> MDP:
+        """A copy with another initial distribution."""
+        return self._copy(initial=initial)
+
+    def _copy(self, **changes):
+        new = object.__new__(MDP)
+        new.__dict__.update(self.__dict__)
+        if "horizon" in changes:
+            h = changes["horizon"]
+            if isinstance(h, bool) or not isinstance(h, (int, np.integer)) or h < 1:
+                raise ValueError(f"horizon must be an integer >= 1, got {h!r}")
+            new.horizon = int(h)
+        if "initial" in changes:
+            p0 = np.asarray(changes["initial"], dtype=float)
+            if p0.shape != (self.n_states,):
+                raise ValueError(f"initial must have shape ({self.n_states},), got {p0.shape}")
+            if not np.all(np.isfinite(p0)) or np.any(p0 < 0) or abs(p0.sum() - 1) > _ROW_TOL:
+                raise ValueError("initial must be a probability distribution")
+            new.initial = p0
+        return new
+
+    def __repr__(self) -> str:
+        kind = "sparse" if self.sparse else "dense"
+        return (
+            f"MDP(S={self.n_states}, A={self.n_actions}, K={self.n_features}, "
+            f"H={self.horizon}, {kind})"
+        )
+
+
+def check_weights(mdp: MDP, weights, batch: bool = False) -> np.ndarray:
+    """Validate a weight vector ``[K]`` (or ``[B, K]`` with ``batch``)."""
+    w = np.asarray(weights, dtype=float)
+    ok_shape = w.shape == (mdp.n_features,) or (
+        batch and w.ndim == 2 and w.shape[1] == mdp.n_features
+    )
+    if not ok_shape:
+        want = "[K]" + (" or [B, K]" if batch else "")
+        raise ValueError(f"weights must have shape {want} with K={mdp.n_features}, got {w.shape}")
+    if not np.all(np.isfinite(w)):
+        raise ValueError("weights contain NaN or inf")
+    return w

@@ -1,0 +1,223 @@
+"""The exact algorithms of irl/ against brute-force enumeration of every trajectory."""
+
+import itertools
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from irl import (
+    MDP,
+    Trajectory,
+    causal_entropy,
+    expected_features,
+    ile,
+    observed_log_likelihood,
+    optimal_policy,
+    policy_value,
+    q_values,
+    soft_policy,
+)
+
+
+def random_mdp(seed, S=3, A=2, K=3, H=3, deterministic=False, sparse=False, mask=False):
+    rng = np.random.default_rng(seed)
+    if deterministic:
+        T = np.zeros((S, A, S))
+        T[np.arange(S)[:, None], np.arange(A)[None, :], rng.integers(0, S, (S, A))] = 1.0
+    else:
+        T = rng.random((S, A, S)) ** 3
+        T /= T.sum(axis=-1, keepdims=True)
+    F = rng.normal(size=(S, A, K))
+    p0 = rng.random(S)
+    p0 /= p0.sum()
+    applicable = None
+    if mask:
+        applicable = rng.random((S, A)) < 0.7
+        applicable[np.arange(S), rng.integers(0, A, S)] = True
+    trans = sp.csr_matrix(T.reshape(S * A, S)) if sparse else T
+    return MDP(trans, F, p0, H, applicable=applicable), T, F, p0, applicable
+
+
+def naive_soft_policy(T, F, w, H, applicable):
+    """Loop-by-loop soft value iteration, written independently of irl.planning."""
+    S, A, _ = F.shape
+    r = F @ w
+    V = np.zeros(S)
+    pis = []
+    for _t in range(H):
+        Q = np.full((S, A), -np.inf)
+        for s in range(S):
+            for a in range(A):
+                if applicable is None or applicable[s, a]:
+                    Q[s, a] = r[s, a] + T[s, a] @ V
+        V = np.log(np.exp(Q).sum(axis=1))
+        pis.append(np.exp(Q - V[:, None]))
+    return np.array(pis[::-1])
+
+
+def enumerate_trajectories(T, p0, pi, H):
+    """Yield (states, actions, probability) for every trajectory of positive probability."""
+    S, A, _ = T.shape
+    for states in itertools.product(range(S), repeat=H + 1):
+        for actions in itertools.product(range(A), repeat=H):
+            p = p0[states[0]]
+            for t in range(H):
+                p *= pi[t, states[t], actions[t]] * T[states[t], actions[t], states[t + 1]]
+            if p > 0:
+                yield states, actions, p
+
+
+def brute_force(T, F, p0, pi, H, state_ev=None, action_ev=None):
+    """(model feature counts, posterior feature counts, log-likelihood) by enumeration."""
+    K = F.shape[2]
+    mu_model = np.zeros(K)
+    mu_post = np.zeros(K)
+    z = 0.0
+    for states, actions, p in enumerate_trajectories(T, p0, pi, H):
+        phi = sum(F[states[t], actions[t]] for t in range(H))
+        mu_model += p * phi
+        ev = 1.0
+        if state_ev is not None:
+            ev *= np.prod([state_ev[t, s] for t, s in enumerate(states)])
+            ev *= np.prod([action_ev[t, a] for t, a in enumerate(actions)])
+        mu_post += p * ev * phi
+        z += p * ev
+    return mu_model, mu_post / z, np.log(z)
+
+
+CASES = [
+    dict(deterministic=False),
+    dict(deterministic=True),
+    dict(deterministic=False, sparse=True),
+    dict(deterministic=False, mask=True),
+]
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_soft_policy_matches_naive_loops(case):
+    mdp, T, F, p0, applicable = random_mdp(1, **case)
+    w = np.array([0.7, -1.2, 0.4])
+    pi = soft_policy(mdp, w)
+    np.testing.assert_allclose(pi, naive_soft_policy(T, F, w, mdp.horizon, applicable), atol=1e-12)
+    np.testing.assert_allclose(pi.sum(axis=-1), 1.0, atol=1e-12)
+    if applicable is not None:
+        assert np.all(pi[:, ~applicable] == 0)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_model_expected_features_match_enumeration(case):
+    mdp, T, F, p0, _ = random_mdp(2, **case)
+    w = np.array([0.3, 0.9, -0.5])
+    pi = soft_policy(mdp, w)
+    mu_model, _, _ = brute_force(T, F, p0, pi, mdp.horizon)
+    np.testing.assert_allclose(expected_features(mdp, w), mu_model, atol=1e-12)
+
+
+def hidden_observations(rng, states, actions, S, A):
+    """Hide, set-ify and soften some entries of a sampled trajectory."""
+    obs_s, obs_a = [], []
+    for s in states:
+        u = rng.random()
+        obs_s.append(None if u < 0.25 else {s, int(rng.integers(S))} if u < 0.5 else s)
+    for a in actions:
+        u = rng.random()
+        obs_a.append(None if u < 0.3 else {a, int(rng.integers(A))} if u < 0.5 else a)
+    return Trajectory(obs_s, obs_a)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_posterior_features_and_likelihood_match_enumeration(case):
+    mdp, T, F, p0, _ = random_mdp(3, **case)
+    S, A, H = mdp.n_states, mdp.n_actions, mdp.horizon
+    w = np.array([-0.4, 0.8, 0.6])
+    pi = soft_policy(mdp, w)
+    rng = np.random.default_rng(7)
+    trajs = list(enumerate_trajectories(T, p0, pi, H))
+    probs = np.array([p for _, _, p in trajs])
+    picks = rng.choice(len(trajs), size=4, p=probs / probs.sum())
+    observations = [hidden_observations(rng, *trajs[i][:2], S, A) for i in picks]
+    mus, lls = [], []
+    for traj in observations:
+        sev, aev = traj.evidence(S, A)
+        _, mu, ll = brute_force(T, F, p0, pi, H, sev, aev)
+        mus.append(mu)
+        lls.append(ll)
+        np.testing.assert_allclose(expected_features(mdp, w, [traj]), mu, atol=1e-12)
+    # several trajectories at once: the mean of the posteriors, the sum of the log-likelihoods
+    np.testing.assert_allclose(expected_features(mdp, w, observations), np.mean(mus, 0), atol=1e-12)
+    np.testing.assert_allclose(observed_log_likelihood(mdp, w, observations), sum(lls), atol=1e-10)
+
+
+def test_soft_evidence_matches_enumeration():
+    mdp, T, F, p0, _ = random_mdp(4)
+    S, A, H = mdp.n_states, mdp.n_actions, mdp.horizon
+    rng = np.random.default_rng(0)
+    sev = rng.random((H + 1, S))
+    aev = rng.random((H, A))
+    traj = Trajectory.from_likelihoods(sev, aev)
+    w = np.array([1.0, -0.2, 0.5])
+    _, mu, ll = brute_force(T, F, p0, soft_policy(mdp, w), H, sev, aev)
+    np.testing.assert_allclose(expected_features(mdp, w, [traj]), mu, atol=1e-12)
+    np.testing.assert_allclose(observed_log_likelihood(mdp, w, [traj]), ll, atol=1e-12)
+
+
+def test_fully_hidden_trajectory_gives_model_expectation():
+    mdp, *_ = random_mdp(5)
+    w = np.array([0.2, 0.1, -0.3])
+    traj = Trajectory([None] * (mdp.horizon + 1), [None] * mdp.horizon)
+    np.testing.assert_allclose(expected_features(mdp, w, [traj]), expected_features(mdp, w))
+    assert abs(observed_log_likelihood(mdp, w, [traj])) < 1e-12
+
+
+def test_causal_entropy_matches_enumeration():
+    mdp, T, F, p0, _ = random_mdp(6)
+    w = np.array([0.5, -0.5, 1.5])
+    pi = soft_policy(mdp, w)
+    ent = sum(
+        -p * sum(np.log(pi[t, s[t], a[t]]) for t in range(mdp.horizon))
+        for s, a, p in enumerate_trajectories(T, p0, pi, mdp.horizon)
+    )
+    assert causal_entropy(mdp, w) == pytest.approx(ent, abs=1e-12)
+
+
+def all_deterministic_policies(S, A, H, applicable):
+    choices = [[a for a in range(A) if applicable is None or applicable[s, a]] for s in range(S)]
+    per_step = list(itertools.product(*choices))
+    for combo in itertools.product(per_step, repeat=H):
+        yield np.array(combo)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_hard_planning_and_ile_match_brute_force(case):
+    mdp, T, F, p0, applicable = random_mdp(8, **case)
+    S, A, H = mdp.n_states, mdp.n_actions, mdp.horizon
+    w_true = np.array([1.0, -0.5, 0.25])
+    w_other = np.array([-0.3, 0.8, 0.1])
+    values = np.array(
+        [policy_value(mdp, w_true, p) for p in all_deterministic_policies(S, A, H, applicable)]
+    )
+    v_star = values.max(axis=0)
+    Q, V = q_values(mdp, w_true)
+    np.testing.assert_allclose(V[0], v_star, atol=1e-12)
+    pi_true = optimal_policy(mdp, w_true)
+    np.testing.assert_allclose(policy_value(mdp, w_true, pi_true), v_star, atol=1e-12)
+    assert ile(mdp, w_true, w_true) == pytest.approx(0.0, abs=1e-12)
+    pi_other = optimal_policy(mdp, w_other)
+    expected = np.abs(v_star - policy_value(mdp, w_true, pi_other)).sum()
+    assert ile(mdp, w_true, w_other) == pytest.approx(expected, abs=1e-12)
+    assert ile(mdp, w_true, w_other) >= 0
+
+
+def test_policy_value_of_soft_policy_matches_enumeration():
+    mdp, T, F, p0, _ = random_mdp(9)
+    w = np.array([0.4, 0.4, -0.9])
+    pi = soft_policy(mdp, w)
+    S = mdp.n_states
+    for s0 in range(S):
+        start = np.eye(S)[s0]
+        val = sum(
+            p * sum((F[s[t], a[t]] @ w) for t in range(mdp.horizon))
+            for s, a, p in enumerate_trajectories(T, start, pi, mdp.horizon)
+        )
+        assert policy_value(mdp, w, pi)[s0] == pytest.approx(val, abs=1e-12)

@@ -1,0 +1,155 @@
+"""Bad input raises a ValueError that says what is wrong."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from irl import (
+    MDP,
+    Trajectory,
+    expected_features,
+    hidden_data_em,
+    maxent_irl,
+    observed_log_likelihood,
+    optimal_policy,
+    policy_value,
+    soft_policy,
+)
+
+
+def parts(S=3, A=2, K=2):
+    T = np.full((S, A, S), 1.0 / S)
+    F = np.ones((S, A, K))
+    p0 = np.full(S, 1.0 / S)
+    return T, F, p0
+
+
+def test_valid_mdp_dense_and_sparse_agree():
+    T, F, p0 = parts()
+    dense = MDP(T, F, p0, 2)
+    sparse = MDP(sp.csr_matrix(T.reshape(6, 3)), F, p0, 2)
+    w = np.array([0.3, -0.1])
+    np.testing.assert_allclose(soft_policy(dense, w), soft_policy(sparse, w))
+    np.testing.assert_allclose(sparse.transition.toarray().reshape(3, 2, 3), T)
+    np.testing.assert_allclose(dense.transition, T)
+
+
+@pytest.mark.parametrize(
+    "change, match",
+    [
+        (lambda T, F, p0: (T[:, :, :2], F, p0, 2), "transition must have shape"),
+        (lambda T, F, p0: (T, F[0], p0, 2), "features must have shape"),
+        (lambda T, F, p0: (T, F, p0[:2], 2), "initial must have shape"),
+        (lambda T, F, p0: (np.where(T > 0, np.nan, 0), F, p0, 2), "NaN"),
+        (lambda T, F, p0: (T, F * np.inf, p0, 2), "NaN or inf"),
+        (lambda T, F, p0: (T * np.array([1, -1, 1]), F, p0, 2), "negative"),
+        (lambda T, F, p0: (T * 1.1, F, p0, 2), r"T\[s=0, a=0, :\] sums to"),
+        (lambda T, F, p0: (T, F, p0 * 2, 2), "initial must sum to 1"),
+        (lambda T, F, p0: (T, F, -p0, 2), "non-negative"),
+        (lambda T, F, p0: (T, F, p0, 0), "horizon must be >= 1"),
+        (lambda T, F, p0: (T, F, p0, 2.5), "horizon must be an integer"),
+        (lambda T, F, p0: (sp.csr_matrix(np.ones((5, 3)) / 3), F, p0, 2), r"shape \(S\*A, S\)"),
+    ],
+)
+def test_bad_mdp(change, match):
+    with pytest.raises(ValueError, match=match):
+        MDP(*change(*parts()))
+
+
+def test_bad_applicable():
+    T, F, p0 = parts()
+    with pytest.raises(ValueError, match="no applicable action"):
+        MDP(T, F, p0, 2, applicable=np.array([[True, True], [False, False], [True, False]]))
+    with pytest.raises(ValueError, match="applicable must have shape"):
+        MDP(T, F, p0, 2, applicable=np.ones((2, 2), dtype=bool))
+    with pytest.raises(ValueError, match="bool"):
+        MDP(T, F, p0, 2, applicable=np.ones((3, 2)))
+
+
+def test_bad_weights():
+    mdp = MDP(*parts(), 2)
+    with pytest.raises(ValueError, match="weights must have shape"):
+        soft_policy(mdp, np.ones(3))
+    with pytest.raises(ValueError, match="NaN"):
+        soft_policy(mdp, np.array([np.nan, 0.0]))
+
+
+@pytest.mark.parametrize(
+    "states, actions, match",
+    [
+        ([0, 1], [0, 1], "one more state than actions"),
+        ([0], [], "at least one action"),
+        ([0, "a", 1], [0, 1], "must be an int, None or a set"),
+        ([0, set(), 1], [0, 1], "empty set"),
+        ([0, {1.5}, 1], [0, 1], "not an int"),
+    ],
+)
+def test_bad_trajectory(states, actions, match):
+    with pytest.raises(ValueError, match=match):
+        Trajectory(states, actions)
+
+
+def test_trajectory_checked_against_mdp():
+    mdp = MDP(*parts(), 2)
+    w = np.zeros(2)
+    with pytest.raises(ValueError, match=r"trajectory 1, step 2: state 7 is out of range"):
+        expected_features(mdp, w, [Trajectory([0, 1, 2], [0, 1]), Trajectory([0, 1, 7], [0, 1])])
+    with pytest.raises(ValueError, match="trajectory 0 has 3 actions, the MDP's horizon is 2"):
+        expected_features(mdp, w, [Trajectory([0, 1, 2, 0], [0, 1, 1])])
+    with pytest.raises(ValueError, match="action 5 is out of range"):
+        observed_log_likelihood(mdp, w, [Trajectory([0, 1, 2], [5, 1])])
+    with pytest.raises(ValueError, match="non-empty list"):
+        maxent_irl(mdp, [])
+    with pytest.raises(ValueError, match="not a Trajectory"):
+        maxent_irl(mdp, [[0, 1, 2]])
+
+
+def test_impossible_observation_names_trajectory_and_step():
+    S, A = 3, 2
+    T = np.zeros((S, A, S))
+    T[:, 0, 1] = 1.0  # action 0 always leads to state 1
+    T[:, 1, 2] = 1.0  # action 1 always leads to state 2
+    mdp = MDP(T, np.ones((S, A, 1)), np.array([1.0, 0, 0]), 2)
+    ok = Trajectory([0, 1, 2], [0, 1])
+    with pytest.raises(
+        ValueError, match=r"trajectory 1: the observation at step 2 .*zero probability"
+    ):
+        observed_log_likelihood(mdp, [0.0], [ok, Trajectory([0, 1, 1], [0, 1])])
+    with pytest.raises(ValueError, match=r"trajectory 0: the observation at step 0"):
+        expected_features(mdp, [0.0], [Trajectory([2, None, None], [None, None])])
+    masked = MDP(
+        T, np.ones((S, A, 1)), np.array([1.0, 0, 0]), 2, applicable=np.array([[True, False]] * 3)
+    )
+    with pytest.raises(ValueError, match=r"step 0 \(action\)"):
+        expected_features(masked, [0.0], [Trajectory([0, None, None], [1, None])])
+
+
+def test_bad_likelihoods():
+    with pytest.raises(ValueError, match="one more row"):
+        Trajectory.from_likelihoods(np.ones((2, 3)), np.ones((2, 2)))
+    with pytest.raises(ValueError, match="state_lik row 1 is all zero"):
+        Trajectory.from_likelihoods(np.array([[1, 1, 1], [0, 0, 0.0]]), np.ones((1, 2)))
+    with pytest.raises(ValueError, match="finite and non-negative"):
+        Trajectory.from_likelihoods(np.ones((2, 3)), -np.ones((1, 2)))
+    mdp = MDP(*parts(), 1)
+    with pytest.raises(ValueError, match="likelihoods have 4 states"):
+        expected_features(
+            mdp, np.zeros(2), [Trajectory.from_likelihoods(np.ones((2, 4)), np.ones((1, 2)))]
+        )
+
+
+def test_bad_policy_and_em_options():
+    T, F, p0 = parts()
+    mdp = MDP(T, F, p0, 2, applicable=np.array([[True, False], [True, True], [True, True]]))
+    with pytest.raises(ValueError, match="shape"):
+        policy_value(mdp, np.zeros(2), np.zeros((3, 3), dtype=int))
+    with pytest.raises(ValueError, match="inapplicable action 1 in state 0"):
+        policy_value(mdp, np.zeros(2), np.ones((2, 3), dtype=int))
+    assert optimal_policy(mdp, np.array([0.0, 1.0]))[0, 0] == 0
+    traj = [Trajectory([0, None, 1], [0, None])]
+    with pytest.raises(ValueError, match="select must be one of"):
+        hidden_data_em(mdp, traj, select="best")
+    with pytest.raises(ValueError, match="restarts must be >= 1"):
+        hidden_data_em(mdp, traj, restarts=0)
+    with pytest.raises(ValueError, match="visible must have shape"):
+        maxent_irl(mdp, traj, visible=np.ones((2, 2), dtype=bool))
