@@ -69,26 +69,31 @@ def posterior_from_log_policy(mdp: MDP, log_pi: np.ndarray, obs: Observations) -
     alpha[0] = a0 / c
     log_c += np.log(c)
     for t in range(H):
-        joint = alpha[t][None] * pit[t] * Ga[t]  # [A, S, N, *B]
-        c = joint.sum(axis=(0, 1))
-        if not np.all(c > 0):
-            raise _impossible(c, t, "action")
-        nxt = mdp.push_forward(joint) * Es[t + 1]
+        joint = pit[t] * Ga[t]
+        joint *= alpha[t][None]  # P(s_t, a_t, evidence so far), [A, S, N, *B]
+        nxt = mdp.push_forward(joint)
+        nxt *= Es[t + 1]
         c = nxt.sum(axis=0)
         if not np.all(c > 0):
+            c_action = joint.sum(axis=(0, 1))
+            if not np.all(c_action > 0):
+                raise _impossible(c_action, t, "action")
             raise _impossible(c, t + 1, "state")
         alpha[t + 1] = nxt / c
         log_c += np.log(c)
 
+    # backward: X = pi * evidence(a) * E_T[evidence(s') beta'] ; beta = sum_a X ;
+    # posterior P(s_t, a_t | Y) = alpha_t(s) X(a, s) / sum_s alpha_t(s) beta_t(s)
     occupancy = np.zeros((A, S) + extra)
     beta = np.ones((S, N) + extra)
     for t in range(H - 1, -1, -1):
-        ahead = mdp.expect_next(Es[t + 1] * beta)  # [A, S, N, *B]
-        gamma = alpha[t][None] * pit[t] * Ga[t] * ahead
-        gamma /= gamma.sum(axis=(0, 1), keepdims=True)
-        occupancy += gamma.sum(axis=2)
-        beta = (pit[t] * Ga[t] * ahead).sum(axis=0)
-        beta /= beta.max(axis=0, keepdims=True)
+        X = mdp.expect_next(Es[t + 1] * beta)  # [A, S, N, *B]
+        X *= pit[t]
+        X *= Ga[t]
+        beta = X.sum(axis=0)
+        weight = alpha[t] / (alpha[t] * beta).sum(axis=0)
+        occupancy += np.einsum("asn...,sn...->as...", X, weight)
+        beta /= beta.max(axis=0)
     occupancy /= N
     initial = _smoothed_initial(alpha[0], beta)  # beta is now beta_0
     return Posterior(feature_counts(mdp, occupancy), initial, log_c)
