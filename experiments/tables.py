@@ -1,0 +1,275 @@
+"""``emirl tables``: paper Tables 2 and 3 from a synthetic 24-ball demonstration, plus ILE.
+
+The paper's subject is emulated by :func:`irl.domains.sorting.human_demonstrations` (true
+reward :data:`irl.domains.sorting.TRUE_WEIGHTS`); the four learners of
+:mod:`experiments.methods` learn from one demonstration (``--seed``). Table 2 prints the 12
+learned weights beside the paper's; Table 3 the optimal policy of the *robot* MDP under each
+learned reward, per ball type, errors marked ``*``. The ILE of each method on the human MDP
+is averaged over ``--seeds`` demonstrations (seeds ``seed .. seed+N-1``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from experiments.methods import DEFAULT_L2, LABELS, METHODS, learn
+from irl import ile
+from irl.domains import demonstrations as demo_io
+from irl.domains.sorting import (
+    FEATURE_NAMES,
+    TRUE_WEIGHTS,
+    BallType,
+    human_demonstrations,
+    human_mdp,
+    load_calibration,
+    policy_table,
+    robot_mdp,
+)
+
+#: Paper Table 2 (positive, L1-normalised weights of the authors' solver).
+PAPER_WEIGHTS = {
+    "maxent": [0.2213, 0.2456, 0, 0, 0, 0, 0.27, 0.259, 0, 0, 0, 0],
+    "irl_star": [0.8331, 1.697, -0.4020, -0.44, 0.25, 0.26, 1.08, 1.07, 1.08, 1.06, 0.61, -0.78],
+    "em": [0.1622, 0.1033, 0, 0, 0, 0, 0.1879, 0.1647, 0, 0.37, 0, 0.0109],
+    "control": [0.0002, 0.0001, 0, 0, 0, 0, 0.0002, 0.00006, 0, 0.5, 0, 0.4991],
+}
+#: Paper Table 3: (bin, gentle) per ball type 1..4.
+PAPER_POLICY = {
+    "maxent": [(1, False), (1, False), (2, False), (2, False)],
+    "irl_star": [(1, True), (1, True), (2, True), (2, False)],
+    "em": [(1, False), (1, True), (2, False), (2, True)],
+    "control": [(1, False), (1, True), (2, False), (2, True)],
+}
+TYPE_LABELS = {
+    BallType.HARD_BLACK: "1 hard black",
+    BallType.SOFT_RED: "2 soft red",
+    BallType.HARD_WHITE: "3 hard white",
+    BallType.SOFT_GREEN: "4 soft green",
+}
+
+
+def expected_handling(ball_type: BallType) -> tuple[int, bool]:
+    """The right (bin, gentle) for a type: sort by colour, soft types gently."""
+    return (1 if ball_type in (BallType.HARD_BLACK, BallType.SOFT_RED) else 2), ball_type.soft
+
+
+def policy_summary(mdp, weights) -> dict[str, dict]:
+    """Table 3 row as JSON: ``{"1".."4": {"bin", "gentle", "gentle_release", "correct"}}``."""
+    out = {}
+    for bt, row in policy_table(mdp, weights).items():
+        want = expected_handling(bt)
+        out[str(int(bt))] = {
+            "bin": row["bin"],
+            "gentle": row["gentle"],
+            "gentle_release": bool(row["release"] is not None and row["release"].gentle),
+            "correct": (row["bin"], row["gentle"]) == want,
+        }
+    return out
+
+
+def pattern_ok(method: str, summary: dict) -> bool:
+    """The property the issue asks of ``method``'s Table 3 row: EM and control right for every
+    type; MaxEnt sorted by colour and everything firm; IRL* has no required pattern (True)."""
+    if method in ("em", "control"):
+        return all(v["correct"] for v in summary.values())
+    if method == "maxent":
+        return sorted_ok(summary) and not any(v["gentle"] for v in summary.values())
+    return True
+
+
+def sorted_ok(summary: dict) -> bool:
+    """Every type goes to its colour's bin."""
+    return all(v["bin"] == expected_handling(BallType(int(k)))[0] for k, v in summary.items())
+
+
+def handling_ok(summary: dict) -> bool:
+    """Soft types gentle, hard types firm."""
+    return all(v["gentle"] == BallType(int(k)).soft for k, v in summary.items())
+
+
+# ------------------------------------------------------------------------------ printing
+def _cell(bin_: int | None, gentle: bool, mark: bool, gentle_release: bool | None = None) -> str:
+    text = "no bin" if bin_ is None else f"Bin {bin_} " + ("gently" if gentle else "firmly")
+    if gentle_release is not None and gentle_release != gentle:
+        text += ", rel. " + ("gentle" if gentle_release else "firm")
+    return text + ("*" if mark else "")
+
+
+def format_table2(weights: dict[str, np.ndarray]) -> str:
+    head = f"{'':24s}{'':6s}" + "".join(f"{'phi' + str(k + 1):>8s}" for k in range(12))
+    lines = [
+        "Table 2: feature weights (phi1-4: type 1-4 into bin 1, phi5-8: into bin 2, "
+        "phi9-12: type 1-4 handled gently)",
+        head,
+    ]
+    for m in METHODS:
+        if m not in weights:
+            continue
+        ours = "".join(f"{x:8.3f}" for x in weights[m])
+        paper = "".join(f"{x:8.4g}" for x in PAPER_WEIGHTS[m])
+        lines.append(f"{LABELS[m]:24s}{'ours':6s}{ours}")
+        lines.append(f"{'':24s}{'paper':6s}{paper}")
+    lines.append(
+        f"{'true (synthetic human)':24s}{'':6s}" + "".join(f"{x:8.3f}" for x in TRUE_WEIGHTS)
+    )
+    lines.append(
+        "ours: signed weights with a small ridge; a type's bin-1/bin-2 weights are identified only "
+        "up to a common shift\n(each ball is released once), so only their difference matters. "
+        "paper: positive, L1-normalised weights."
+    )
+    return "\n".join(lines)
+
+
+def format_table3(policies: dict[str, dict]) -> str:
+    width = 24
+    head = (f"{'':24s}{'':6s}" + "".join(f"{TYPE_LABELS[bt]:{width}s}" for bt in BallType)).rstrip()
+    lines = [
+        "Table 3: optimal robot policy under each learned reward (* = wrong bin or handling)",
+        head,
+    ]
+    for m in METHODS:
+        if m not in policies:
+            continue
+        ours = "".join(
+            f"{_cell(v['bin'], v['gentle'], not v['correct'], v['gentle_release']):{width}s}"
+            for v in policies[m].values()
+        )
+        paper = "".join(
+            f"{_cell(b, g, (b, g) != expected_handling(bt)):{width}s}"
+            for bt, (b, g) in zip(BallType, PAPER_POLICY[m], strict=True)
+        )
+        lines.append(f"{LABELS[m]:24s}{'ours':6s}{ours}".rstrip())
+        lines.append(f"{'':24s}{'paper':6s}{paper}".rstrip())
+    lines.append(
+        "'rel.' = release force when it differs from the grasp. The paper underlines only IRL*'s "
+        "errors; * marks every\ncell whose bin or grasp differs from sort-by-colour, soft-gently."
+    )
+    return "\n".join(lines)
+
+
+def format_ile(ile_stats: dict[str, dict], n: int) -> str:
+    lines = [f"ILE on the human MDP (true reward known), mean +- std over {n} demonstrations"]
+    for m, st in ile_stats.items():
+        lines.append(
+            f"  {LABELS[m]:24s}{st['mean']:9.3f} +- {st['std']:7.3f}   robot policy sorted by "
+            f"colour {st['sorted']}/{n}, soft gentle & hard firm {st['handling']}/{n}"
+        )
+    return "\n".join(lines)
+
+
+# ------------------------------------------------------------------------------ CLI
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--seed", type=int, default=0, help="seed of the demonstration (0)")
+    parser.add_argument(
+        "--seeds", type=int, default=10, help="demonstration sets for the ILE (10; 0 skips)"
+    )
+    parser.add_argument("--balls", type=int, default=24, help="balls per demonstration (24)")
+    parser.add_argument("--l2", type=float, default=DEFAULT_L2, help="ridge of the learners")
+    parser.add_argument("--restarts", type=int, default=10, help="EM restarts (10)")
+    parser.add_argument(
+        "--drop-hard", type=float, default=0.11, help="robot drop rate, default grasp"
+    )
+    parser.add_argument(
+        "--drop-soft", type=float, default=0.17, help="robot drop rate, gentle grasp"
+    )
+    parser.add_argument(
+        "--calibration", type=Path, help="calibration JSON {'drop': {'hard','soft'}} (overrides)"
+    )
+    parser.add_argument(
+        "--demos",
+        type=Path,
+        help="learn from this demonstrations CSV instead of the synthetic human",
+    )
+    parser.add_argument("--save-demos", type=Path, help="write the demonstration used to this CSV")
+    parser.add_argument("--json", type=Path, help="write every number to this JSON file")
+
+
+def run(args) -> int:
+    if args.seeds < 0 or args.balls < 1 or args.l2 < 0 or args.restarts < 1:
+        raise SystemExit("emirl tables: --seeds >= 0, --balls >= 1, --l2 >= 0, --restarts >= 1")
+    human = human_mdp()
+    if args.calibration:
+        cal = load_calibration(args.calibration)
+        drop_hard, drop_soft = cal["drop"]["hard"], cal["drop"]["soft"]
+    else:
+        drop_hard, drop_soft = args.drop_hard, args.drop_soft
+    robot = robot_mdp(drop_hard, drop_soft)
+    opts = {"mdp": human, "l2": args.l2, "restarts": args.restarts}
+
+    if args.demos:
+        demos = demo_io.load(args.demos, mdp=human)
+        source = str(args.demos)
+    else:
+        demos = human_demonstrations(args.balls, seed=args.seed, mdp=human)
+        source = f"synthetic human, {args.balls} balls, seed {args.seed}"
+    methods = METHODS if all(d.fully_observed for d in demos) else METHODS[:3]
+    if args.save_demos:
+        demo_io.save(args.save_demos, demos, comment=source)
+
+    learned = learn(demos, args.seed, methods=methods, **opts)
+    weights = {m: r.weights for m, r in learned.items()}
+    policies = {m: policy_summary(robot, w) for m, w in weights.items()}
+
+    print(f"Demonstration: {source}; robot drop rates hard {drop_hard:g}, soft {drop_soft:g}\n")
+    print(format_table2(weights))
+    print()
+    print(format_table3(policies))
+
+    ile_stats: dict[str, dict] = {}
+    if args.seeds and not args.demos:
+        values = {m: [] for m in methods}
+        counts = {m: {"sorted": 0, "handling": 0, "pattern_ok": 0} for m in methods}
+        seeds = range(args.seed, args.seed + args.seeds)
+        for s in tqdm(seeds, desc="ILE seeds", leave=False, disable=None):
+            d = human_demonstrations(args.balls, seed=s, mdp=human)
+            for m, r in learn(d, s, methods=methods, **opts).items():
+                values[m].append(ile(human, TRUE_WEIGHTS, r.weights))
+                summary = policy_summary(robot, r.weights)
+                counts[m]["sorted"] += sorted_ok(summary)
+                counts[m]["handling"] += handling_ok(summary)
+                counts[m]["pattern_ok"] += pattern_ok(m, summary)
+        ile_stats = {
+            m: {
+                "mean": float(np.mean(v)),
+                "std": float(np.std(v)),
+                "values": [float(x) for x in v],
+                **counts[m],
+            }
+            for m, v in values.items()
+        }
+        print()
+        print(format_ile(ile_stats, args.seeds))
+
+    if args.json:
+        out = {
+            "source": source,
+            "seed": args.seed,
+            "seeds": list(range(args.seed, args.seed + args.seeds)) if ile_stats else [],
+            "balls": args.balls,
+            "l2": args.l2,
+            "restarts": args.restarts,
+            "drop": {"hard": drop_hard, "soft": drop_soft},
+            "features": list(FEATURE_NAMES),
+            "true_weights": TRUE_WEIGHTS.tolist(),
+            "weights": {m: [float(x) for x in w] for m, w in weights.items()},
+            "paper_weights": PAPER_WEIGHTS,
+            "policy": policies,
+            "paper_policy": {
+                m: {str(k + 1): {"bin": b, "gentle": g} for k, (b, g) in enumerate(rows)}
+                for m, rows in PAPER_POLICY.items()
+            },
+            "ile": ile_stats,
+            "info": {m: _jsonable(r.info) for m, r in learned.items()},
+        }
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(out, indent=2) + "\n")
+    return 0
+
+
+def _jsonable(info: dict) -> dict:
+    return {k: (v.item() if isinstance(v, np.generic) else v) for k, v in info.items()}
