@@ -1,15 +1,23 @@
-"""IRL* baseline (Bogert & Doshi 2014, single-expert form), as described by the paper's authors.
+"""IRL* baseline (Bogert & Doshi 2014, single-expert form): gradient-free, observed parts only.
 
-Gradient-free (Nelder-Mead) search over the weights minimising
+Nelder-Mead search over the weights minimising
 
-    -qbar(w) + || mu_pi(w) - mu_E ||_2 (1 + exp(qbar(w))),
+    regret(w) / |w|_1 + disagree(w) + || mu_pi(w) - mu_E ||_2,
 
-where ``qbar`` is the mean hard-max ``Q_t(s, a)`` over the observed state-action
-pairs (for an action seen only as a set, the best member), ``mu_E`` the feature
-counts of what was observed and ``mu_pi`` those of the optimal policy counted
-over the observable pairs only. The authors' code sums ``Q n`` and estimates
-``mu_pi`` from sampled rollouts; we average (so ``exp`` stays finite) and compute
-``mu_pi`` exactly. It needs the same occluded set in every trajectory.
+where ``regret`` is the mean of ``V_t(s) - Q_t(s, a)`` (hard-max values) over the
+observed state-action pairs (for an action seen only as a set, its best member),
+``disagree`` the share of those pairs where the optimal policy (ties to the lowest
+action) takes another action -- so that a reward which makes everything tie does not win --
+``mu_E`` the feature counts of what was observed and ``mu_pi`` those of the optimal
+policy, counted over the observable pairs only and computed exactly from the data's
+start states. It needs the same occluded set in every trajectory.
+
+Departure from the authors' code (see ``shared/notes/irl-facts.md``): they minimise
+``-sum Q n + || (mu_pi - mu_E)(1 + exp(sum Q n)) ||`` with raw Q-values, which rewards
+inflating every weight and overflows; we score the observed actions by their regret, made
+scale-free by ``|w|_1`` (the policy depends only on the direction of ``w``), and restart
+Nelder-Mead from a few ``uniform(0, 1)`` points. On the UAV grid this lowers IRL*'s ILE
+several-fold; it stays a baseline that ignores what it cannot see.
 """
 
 from __future__ import annotations
@@ -60,14 +68,15 @@ def irl_star(
     visible=None,
     *,
     seed: int = 0,
+    restarts: int = 3,
     init=None,
     maxiter: int | None = None,
 ) -> IRLResult:
     """IRL* from partially observed trajectories.
 
     ``visible`` (bool ``[S, A]`` or ``[S, A, K]``) defaults to "every pair whose state
-    is outside the common occluded set". Starts from ``uniform(0, 1)`` weights
-    (seeded), as the authors' code does, unless ``init`` is given.
+    is outside the common occluded set". Nelder-Mead starts from ``restarts``
+    ``uniform(0, 1)`` points (seeded) -- or from ``init`` -- and the best end point wins.
     """
     trajectories = [trajectories] if isinstance(trajectories, Trajectory) else list(trajectories)
     hidden = common_occlusion(trajectories, mdp.n_states)
@@ -85,31 +94,40 @@ def irl_star(
     t_idx, n_idx = np.nonzero(st_known)
     s_idx = obs.state_ev[t_idx, :, n_idx].argmax(axis=1)
     a_mask = obs.action_ev[t_idx, :, n_idx] > 0  # [P, A]
-    n_pairs = max(len(t_idx), 1)
 
     def objective(w):
-        Q, _ = hard_backward(mdp, _rewards(mdp, w))  # [H, A, S]
-        q_obs = np.where(a_mask, Q[t_idx, :, s_idx], -np.inf).max(axis=1)
-        qbar = float(np.sum(q_obs)) / n_pairs
+        Q, V = hard_backward(mdp, _rewards(mdp, w))  # [H, A, S], [H+1, S]
         policy = _greedy(Q)
+        regret = 0.0
+        if t_idx.size:
+            q_obs = np.where(a_mask, Q[t_idx, :, s_idx], -np.inf).max(axis=1)
+            regret = float(np.mean(V[t_idx, s_idx] - q_obs)) / max(np.abs(w).sum(), 1e-12)
+            # share of observed actions the greedy policy would not take (ties count against)
+            regret += float(np.mean(~(a_mask & (policy[t_idx, :, s_idx] > 0)).any(axis=1)))
         mu_pi = feature_counts(learn, forward_occupancy(learn, policy, q0))
-        gap = float(np.linalg.norm(mu_pi - mu_e))
-        return -qbar + gap * (1.0 + np.exp(min(qbar, 50.0)))
+        return regret + float(np.linalg.norm(mu_pi - mu_e))
 
+    if restarts < 1:
+        raise ValueError(f"restarts must be >= 1, got {restarts}")
     rng = np.random.default_rng(seed)
-    w0 = rng.uniform(0.0, 1.0, mdp.n_features) if init is None else check_weights(mdp, init)
-    res = minimize(
-        objective,
-        w0,
-        method="Nelder-Mead",
-        options={
-            "maxiter": maxiter or 400 * mdp.n_features,
-            "xatol": 1e-4,
-            "fatol": 1e-8,
-            "adaptive": True,
-        },
+    starts = (
+        [check_weights(mdp, init)]
+        if init is not None
+        else [rng.uniform(0.0, 1.0, mdp.n_features) for _ in range(restarts)]
     )
-    return IRLResult(np.asarray(res.x), bool(res.success), str(res.message), int(res.nit), mu_e)
+    options = {
+        "maxiter": maxiter or 400 * mdp.n_features,
+        "xatol": 1e-4,
+        "fatol": 1e-8,
+        "adaptive": True,
+    }
+    best = None
+    for w0 in starts:
+        res = minimize(objective, w0, method="Nelder-Mead", options=options)
+        if best is None or res.fun < best.fun:
+            best = res
+    return IRLResult(np.asarray(best.x), bool(best.success), str(best.message), int(best.nit),
+                     mu_e)
 
 
 def _greedy(Q: np.ndarray, atol: float = 1e-9) -> np.ndarray:
