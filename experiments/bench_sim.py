@@ -1,0 +1,74 @@
+"""``emirl bench sim``: throughput of a full 24-ball sort against raw ``mj_step``.
+
+Measures (single thread, best of ``--repeats``) the physics steps per second of a 24-ball
+sort through the primitive layer (:func:`sim.runner.run_ball` with the scripted correct
+policy, as :func:`sim.runner.run_sort` runs it), the same number of raw ``mj_step`` calls on
+the same scene, the wall time per ball, and raw ``mj_step`` on a 24-ball scene with sleep
+(the alternative design of keeping every ball in the scene).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--repeats", type=int, default=3, help="best of N (default 3)")
+
+
+def _sort_once(sim, policy, seed: int):
+    """One 24-ball sort; returns (wall seconds, physics steps, outcomes)."""
+    import numpy as np
+
+    from sim.runner import ball_sequence, run_ball
+
+    rng = np.random.default_rng(seed)
+    dt = sim.model.opt.timestep
+    steps, outs = 0, []
+    t0 = time.perf_counter()
+    for t in ball_sequence(6, rng):
+        outs.append(run_ball(sim, t, policy, rng))
+        steps += int(round(sim.data.time / dt))  # each ball starts at time 0
+    return time.perf_counter() - t0, steps, outs
+
+
+def run(args) -> int:
+    import mujoco
+
+    from irl.domains.sorting import BallType
+    from sim.pincher_sim import PincherSim
+    from sim.runner import scripted_policy
+    from sim.scene import build_scene
+
+    if args.repeats < 1:
+        raise ValueError(f"--repeats must be >= 1, got {args.repeats}")
+    sim = PincherSim()
+    policy = scripted_policy()
+    runs = [_sort_once(sim, policy, args.seed) for _ in range(args.repeats)]
+    wall, steps, outs = min(runs, key=lambda r: r[0])
+    m, d = sim.model, sim.data
+    raw = float("inf")
+    for _ in range(args.repeats):
+        mujoco.mj_resetDataKeyframe(m, d, sim._home_key)  # arm holding, ball parked at rest
+        t0 = time.perf_counter()
+        mujoco.mj_step(m, d, nstep=steps)
+        raw = min(raw, time.perf_counter() - t0)
+    s24 = build_scene([t for t in BallType for _ in range(6)])
+    d24 = mujoco.MjData(s24.model)
+    mujoco.mj_resetDataKeyframe(s24.model, d24, 0)
+    mujoco.mj_step(s24.model, d24, nstep=500)  # let the parked balls fall asleep
+    t0 = time.perf_counter()
+    mujoco.mj_step(s24.model, d24, nstep=5000)
+    raw24 = 5000 / (time.perf_counter() - t0)
+    sps, sps_raw = steps / wall, steps / raw
+    print(f"24-ball sort (scripted policy, 1 active ball): {wall:.3f} s wall, "
+          f"{wall / 24 * 1e3:.1f} ms per ball, {steps} physics steps "
+          f"({steps * m.opt.timestep:.1f} s simulated)")
+    print(f"primitive layer: {sps:,.0f} steps/s; raw mj_step on the same scene: {sps_raw:,.0f} "
+          f"steps/s; ratio {sps / sps_raw:.2f} (target >= 0.5)")
+    print(f"raw mj_step with 24 balls in the scene (sleep on): {raw24:,.0f} steps/s")
+    print(f"outcomes: in a bin {sum(o.sorted_bin is not None for o in outs)}, dropped "
+          f"{sum(o.dropped for o in outs)}, damaged {sum(o.damaged for o in outs)}")
+    return 0

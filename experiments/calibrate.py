@@ -1,0 +1,125 @@
+"""``emirl calibrate``: measure drop and damage rates of the simulated Pincher.
+
+For every ball type and grasp (default = grab hard + release hard, gentle = grab soft +
+release soft) run N seeded grasp-and-carry trials (grab, centre, bin, release), read drops
+and damage from the physics, and print them with Wilson 95 % intervals beside the paper's
+robot-MDP values (drop 0.11 default, 0.17 gentle). ``--json`` writes what the robot MDP
+loads: ``{"drop": {"hard": p, "soft": p}, "damage": {"<BallType name>": {"hard": p,
+"soft": p}}, "trials": N, ...}`` ("hard"/"soft" = the grasp, not the ball).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+PAPER_DROP = {"hard": 0.11, "soft": 0.17}
+DEFAULT_JSON = Path(__file__).resolve().parent / "data" / "calibration.json"
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """Wilson score interval for k successes in n trials."""
+    if n <= 0:
+        return (0.0, 1.0)
+    p = k / n
+    den = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / den
+    h = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (float(max(0.0, c - h)), float(min(1.0, c + h)))
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--trials", type=int, default=400,
+                        help="trials per ball type and grasp (default 400)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", type=Path, default=None,
+                        help=f"write the rates here (shipped file: {DEFAULT_JSON})")
+
+
+def calibrate(trials: int, seed: int = 0, progress: bool = True) -> dict:
+    """Run the trials; return the JSON-ready dictionary."""
+    from tqdm import tqdm
+
+    from irl.domains.sorting import BallType
+    from sim.pincher_sim import PincherSim, SimConfig
+    from sim.runner import run_ball, scripted_policy
+
+    if trials <= 0:
+        raise ValueError(f"--trials must be positive, got {trials}")
+    cfg = SimConfig()
+    sim = PincherSim(cfg)
+    counts: dict[str, dict[str, dict[str, int]]] = {}
+    durations: dict[str, list[float]] = {}
+    jobs = [(t, g) for t in BallType for g in ("hard", "soft")]
+    bar = tqdm(total=len(jobs) * trials, disable=not progress, desc="calibrate", leave=False)
+    for j, (t, grasp) in enumerate(jobs):
+        policy = scripted_policy(gentle={b: grasp == "soft" for b in BallType})
+        rng = np.random.default_rng([seed, j])
+        c = {"drop": 0, "damage": 0, "sorted": 0}
+        for _ in range(trials):
+            out = run_ball(sim, t, policy, rng)
+            c["drop"] += out.dropped
+            c["damage"] += out.damaged
+            c["sorted"] += out.sorted_bin is not None and not out.dropped
+            for a, dt in zip(out.actions, out.durations, strict=True):
+                durations.setdefault(a.name, []).append(dt)
+            bar.update()
+        counts.setdefault(t.name, {})[grasp] = c
+    bar.close()
+    n_all = trials * len(BallType)
+    drop = {g: sum(counts[t.name][g]["drop"] for t in BallType) for g in ("hard", "soft")}
+    return {
+        "drop": {g: drop[g] / n_all for g in drop},
+        "damage": {t.name: {g: counts[t.name][g]["damage"] / trials for g in ("hard", "soft")}
+                   for t in BallType},
+        "trials": trials,
+        "durations": {a: round(float(np.mean(v)), 4) for a, v in sorted(durations.items())},
+        "drop_ci95": {g: wilson(drop[g], n_all) for g in drop},
+        "drop_by_type": {t.name: {g: counts[t.name][g]["drop"] / trials for g in ("hard", "soft")}
+                         for t in BallType},
+        "damage_ci95": {t.name: {g: wilson(counts[t.name][g]["damage"], trials)
+                                 for g in ("hard", "soft")} for t in BallType},
+        "sorted": {t.name: {g: counts[t.name][g]["sorted"] / trials for g in ("hard", "soft")}
+                   for t in BallType},
+        "seed": seed,
+        "paper_drop": PAPER_DROP,
+        "note": "grasp-and-carry trials in MuJoCo (sim/pincher_sim.py); 'hard'/'soft' = "
+                "default/gentle grasp and release; drop = ball left the gripper before the "
+                "release; damage = soft ball peak handling contact force > threshold; "
+                "durations = mean primitive time per action (s)",
+        "damage_threshold_N": cfg.damage_threshold,
+        "force_N": {"hard": cfg.force_default, "soft": cfg.force_gentle},
+    }
+
+
+def format_report(res: dict) -> str:
+    lines = [f"trials per ball type and grasp: {res['trials']}",
+             f"{'rate':<24}{'grasp':<9}{'measured':>9}  {'95% CI':<17}{'paper':>6}"]
+    for g in ("hard", "soft"):
+        lo, hi = res["drop_ci95"][g]
+        name = "default" if g == "hard" else "gentle"
+        lines.append(f"{'drop (all types)':<24}{name:<9}{res['drop'][g]:>9.3f}  "
+                     f"[{lo:.3f}, {hi:.3f}]   {PAPER_DROP[g]:>6.2f}")
+    for t, per in res["damage"].items():
+        for g in ("hard", "soft"):
+            lo, hi = res["damage_ci95"][t][g]
+            name = "default" if g == "hard" else "gentle"
+            lines.append(f"{'damage ' + t:<24}{name:<9}{per[g]:>9.3f}  [{lo:.3f}, {hi:.3f}]")
+    for t, per in res["drop_by_type"].items():
+        lines.append(f"{'drop ' + t:<24}default {per['hard']:.3f}   gentle {per['soft']:.3f}")
+    lines.append("mean primitive durations (s): " + ", ".join(
+        f"{a.lower()} {v:.2f}" for a, v in res["durations"].items()))
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    res = calibrate(args.trials, args.seed)
+    print(format_report(res))
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(res, indent=2) + "\n")
+        print(f"wrote {args.json}")
+    return 0

@@ -1,0 +1,51 @@
+"""Look at the scene: ``MUJOCO_GL=egl python -m sim.view --out scene.png`` renders a PNG
+(headless); ``--viewer`` opens MuJoCo's interactive viewer (needs a display).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+def render_png(path: str, width: int = 960, height: int = 720, ball: bool = True) -> str:
+    import mujoco
+    import numpy as np
+    from matplotlib import image
+
+    from irl.domains.sorting import BallType
+    from sim.pincher_sim import PincherSim
+
+    sim = PincherSim()
+    sim.reset_ball(BallType.SOFT_RED if ball else BallType.HARD_BLACK, np.random.default_rng(0))
+    cam = mujoco.MjvCamera()
+    cam.lookat[:] = (0.05, 0.03, 0.05)
+    cam.distance, cam.azimuth, cam.elevation = 0.65, -150.0, -35.0
+    with mujoco.Renderer(sim.model, height, width) as r:
+        r.update_scene(sim.data, cam)
+        image.imsave(path, r.render())
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--out", default="scene.png", help="PNG path (default scene.png)")
+    p.add_argument("--width", type=int, default=960)
+    p.add_argument("--height", type=int, default=720)
+    p.add_argument("--viewer", action="store_true", help="interactive viewer (needs a display)")
+    args = p.parse_args(argv)
+    if args.viewer:
+        import mujoco.viewer
+
+        from sim.scene import SCENE_XML
+
+        mujoco.viewer.launch_from_path(str(SCENE_XML))
+        return 0
+    print(render_png(args.out, args.width, args.height))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

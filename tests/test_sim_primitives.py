@@ -1,0 +1,196 @@
+"""Motion primitives, measured drops and damage, the runner and the dm_env wrapper."""
+
+import dm_env
+import numpy as np
+import pytest
+
+from irl.domains.sorting import N_TIME_BINS, Action, BallPosition, BallType
+from sim.env import SortingEnv
+from sim.pincher_sim import (
+    BallParams,
+    PincherSim,
+    SimConfig,
+    Trace,
+    Variability,
+    applicable_actions,
+)
+from sim.runner import run_ball, run_sort, scripted_policy
+
+SEQ = {False: (Action.GRAB_HARD, Action.MOVE_CENTER, Action.MOVE_BIN1, Action.RELEASE_HARD),
+       True: (Action.GRAB_SOFT, Action.MOVE_CENTER, Action.MOVE_BIN1, Action.RELEASE_SOFT)}
+
+
+@pytest.fixture(scope="module")
+def nominal():
+    return PincherSim(SimConfig(variability=Variability.none()))
+
+
+@pytest.fixture(scope="module")
+def noisy():
+    return PincherSim(SimConfig())
+
+
+def params(sim, t, friction=0.7):
+    return BallParams(t, 0.0075 if t.soft else 0.005, friction, sim.pick_xy.copy(),
+                      np.zeros(4), 1.0)
+
+
+def carry(sim, p, gentle, bin_action=Action.MOVE_BIN1):
+    sim.reset_ball(p)
+    seq = list(SEQ[gentle])
+    seq[2] = bin_action
+    results = []
+    for a in seq:
+        if a not in applicable_actions(sim.state()):
+            break
+        results.append(sim.execute(a))
+    return results
+
+
+def test_primitives_reach_waypoints(nominal):
+    sim, cfg = nominal, nominal.config
+    sim.reset_ball(params(sim, BallType.HARD_BLACK))
+    targets = {Action.GRAB_HARD: sim.pick_xy, Action.MOVE_CENTER: sim.center_xy,
+               Action.MOVE_BIN2: sim.bin_xy[BallPosition.BIN2]}
+    expect = {Action.GRAB_HARD: BallPosition.TABLE, Action.MOVE_CENTER: BallPosition.CENTER,
+              Action.MOVE_BIN2: BallPosition.BIN2}
+    for a, xy in targets.items():
+        r = sim.execute(a)
+        tool = sim.tool_pos
+        assert np.linalg.norm(tool - [*xy, cfg.z_carry]) < 0.003, (a, tool)
+        assert r.state.ball_position == expect[a] and r.state.holding_ball
+        assert 0.3 <= r.duration <= 1.5 and 0 <= r.state.time_bin < N_TIME_BINS
+    r = sim.execute(Action.RELEASE_HARD)
+    assert not r.state.holding_ball and r.state.ball_position == BallPosition.BIN2
+    assert sim.in_bin() == BallPosition.BIN2
+    # bin 1 and the gentle placement's low waypoint
+    sim.reset_ball(params(sim, BallType.SOFT_RED))
+    for a in (Action.GRAB_SOFT, Action.MOVE_CENTER, Action.MOVE_BIN1):
+        sim.execute(a)
+    xy = sim.bin_xy[BallPosition.BIN1]
+    assert np.linalg.norm(sim.tool_pos - [*xy, cfg.z_carry]) < 0.003
+    trace = Trace(every=1)
+    sim.trace = trace
+    sim.execute(Action.RELEASE_SOFT)
+    tool_body = sim.model.site_bodyid[sim.scene.tool_site]
+    lowest = trace.arrays()["xpos"][:, tool_body, 2].min()
+    # the wrist body sits 0.085 m above the tool point when pointing down
+    assert abs(lowest - 0.085 - cfg.z_place) < 0.003
+    assert sim.in_bin() == BallPosition.BIN1 and not sim.damaged
+
+
+def test_durations_follow_the_paper(nominal):
+    sim = nominal
+    hard = [r.duration for r in carry(sim, params(sim, BallType.HARD_WHITE), False)]
+    soft = [r.duration for r in carry(sim, params(sim, BallType.HARD_WHITE), True)]
+    assert hard[:3] == soft[:3]  # the arm takes the same time whatever the grasp
+    assert soft[3] > hard[3]  # placing gently is slower than releasing
+    t2 = [r.duration for r in carry(sim, params(sim, BallType.HARD_WHITE), False,
+                                    Action.MOVE_BIN2)]
+    assert t2[2] > hard[2]  # bin 2 is further from the centre
+
+
+def test_inapplicable_action_raises(nominal):
+    sim = nominal
+    sim.reset_ball(params(sim, BallType.HARD_BLACK))
+    for a in (Action.MOVE_CENTER, Action.MOVE_BIN1, Action.RELEASE_HARD, Action.RELEASE_SOFT):
+        with pytest.raises(ValueError, match="not applicable"):
+            sim.execute(a)
+    sim.execute(Action.GRAB_HARD)
+    with pytest.raises(ValueError):
+        sim.execute(Action.GRAB_SOFT)
+
+
+@pytest.mark.parametrize("t", [BallType.SOFT_RED, BallType.SOFT_GREEN])
+def test_gentle_carries_soft_ball_default_damages_it(nominal, t):
+    sim = nominal
+    res = carry(sim, params(sim, t), gentle=True)
+    assert len(res) == 4 and not sim.dropped and not sim.damaged
+    assert sim.peak_force < sim.config.damage_threshold
+    assert sim.in_bin() == BallPosition.BIN1
+    carry(sim, params(sim, t), gentle=False)
+    assert sim.damaged and sim.peak_force > sim.config.damage_threshold
+
+
+def test_hard_balls_never_damaged_and_mostly_held(noisy):
+    sim = noisy
+    rng = np.random.default_rng(0)
+    held = 0
+    for k in range(20):
+        t = (BallType.HARD_BLACK, BallType.HARD_WHITE)[k % 2]
+        out = run_ball(sim, t, scripted_policy(gentle={b: False for b in BallType}), rng)
+        assert not out.damaged
+        held += not out.dropped
+    assert held >= 15
+
+
+def test_gentle_grasp_slips_where_default_holds(nominal):
+    sim = nominal
+    slippery = params(sim, BallType.SOFT_RED, friction=0.2)
+    carry(sim, slippery, gentle=False)
+    assert not sim.dropped
+    res = carry(sim, slippery, gentle=True)
+    assert sim.dropped and any(r.dropped for r in res)
+    assert sim.state().ball_position == BallPosition.DROPPED
+    assert sim.in_bin() is None
+
+
+def test_drop_is_detected_and_ends_the_ball(nominal):
+    sim = nominal
+    icy = params(sim, BallType.HARD_BLACK, friction=0.01)  # the pads' 0.1 then rules
+    trace = Trace()
+    sim.reset_ball(icy, trace=trace)
+    out = None
+    for a in SEQ[True]:
+        if a not in applicable_actions(sim.state()):
+            break
+        out = sim.execute(a)
+        if out.dropped:
+            break
+    assert sim.dropped and out.state.ball_position == BallPosition.DROPPED
+    assert any(text == "drop" for _, text in trace.events)
+
+
+def test_trace_arrays(nominal):
+    sim = nominal
+    trace = Trace(every=10)
+    out = run_ball(sim, BallType.SOFT_RED, scripted_policy(), np.random.default_rng(0),
+                   trace=trace)
+    a = trace.arrays()
+    n, nb = len(a["times"]), sim.model.nbody
+    assert n > 50 and a["xpos"].shape == (n, nb, 3) and a["xquat"].shape == (n, nb, 4)
+    assert a["gripper_force"].shape == (n,) and a["ball_force"].shape == (n, 1)
+    assert np.allclose(np.diff(a["times"]), 10 * sim.model.opt.timestep)
+    assert len(out.actions) == 4 and len(out.durations) == 4
+    assert any("GRAB_SOFT" in text for _, text in trace.events)
+
+
+def test_run_sort_reproducible():
+    sim = PincherSim()
+    a = run_sort(scripted_policy(), n_per_type=2, seed=3, sim=sim)
+    assert np.all(sim.data.warning.number == 0) and np.all(np.isfinite(sim.data.qpos))
+    b = run_sort(scripted_policy(), n_per_type=2, seed=3)
+    assert len(a) == 8
+    assert sorted(o.ball_type for o in a) == sorted([t for t in BallType for _ in range(2)])
+    assert [(o.sorted_bin, o.dropped, o.damaged, o.peak_force) for o in a] == \
+        [(o.sorted_bin, o.dropped, o.damaged, o.peak_force) for o in b]
+    for o in a:
+        assert o.dropped or o.sorted_bin in (BallPosition.BIN1, BallPosition.BIN2)
+        assert o.damaged == (o.ball_type.soft and o.peak_force > 0.6)
+
+
+def test_dm_env_episode():
+    env = SortingEnv(seed=0, ball_types=(BallType.HARD_WHITE,),
+                     config=SimConfig(variability=Variability.none()))
+    ts = env.reset()
+    assert ts.first() and ts.observation["ball_position"] == BallPosition.TABLE
+    spec = env.observation_spec()
+    for k, v in ts.observation.items():
+        spec[k].validate(v)
+    ts = env.step(Action.RELEASE_HARD)  # not applicable: no-op
+    assert ts.mid() and ts.observation["ball_position"] == BallPosition.TABLE
+    for a in SEQ[False]:
+        ts = env.step(int(a))
+    assert ts.step_type == dm_env.StepType.LAST
+    assert ts.observation["ball_position"] == BallPosition.BIN1
+    assert env.action_spec().num_values == 7

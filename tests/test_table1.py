@@ -1,0 +1,57 @@
+"""Table 1 end to end (small) and the rerun replay."""
+
+import json
+
+import pytest
+
+from experiments.cli import main
+from experiments.methods import METHODS
+from experiments.table1 import COUNTS
+
+from .test_recording import read_back
+
+
+@pytest.fixture(scope="module")
+def table1_json(tmp_path_factory):
+    path = tmp_path_factory.mktemp("table1") / "table1.json"
+    assert main(["table1", "--seeds", "1", "--balls-per-type", "2", "--workers", "1",
+                 "--restarts", "3", "--json", str(path)]) == 0
+    return json.loads(path.read_text())
+
+
+def test_table1_json_schema(table1_json):
+    data = table1_json
+    assert data["seeds"] == 1 and data["balls"] == 8
+    assert set(data["methods"]) == set(METHODS)
+    for entry in data["methods"].values():
+        for c in COUNTS:
+            assert set(entry[c]) == {"mean", "std"}
+            assert 0 <= entry[c]["mean"] <= 8
+        (row,) = entry["per_seed"]
+        assert len(row["weights"]) == 12 and len(row["balls"]) == 8
+        assert row["sorted"] == sum(b["bin"] is not None and not b["dropped"]
+                                    and b["bin"] == (1 if b["type"] in (1, 2) else 2)
+                                    for b in row["balls"])
+
+
+def test_em_damages_fewer_soft_balls_than_maxent(table1_json):
+    m = table1_json["methods"]
+    assert m["em"]["damaged"]["mean"] < m["maxent"]["damaged"]["mean"]
+    # MaxEnt never learns the gentle grasp: it grabs every ball firmly
+    (row,) = m["maxent"]["per_seed"]
+    assert all("grab_soft" not in b["actions"] for b in row["balls"])
+    (row,) = m["em"]["per_seed"]
+    assert all(("grab_soft" in b["actions"]) == (b["type"] in (2, 4)) for b in row["balls"])
+
+
+def test_replay_writes_a_readable_recording(tmp_path, capsys):
+    out = tmp_path / "run.rrd"
+    assert main(["replay", "--method", "em", "--seed", "0", "--balls-per-type", "1",
+                 "--restarts", "2", "--out", str(out)]) == 0
+    assert "wrote" in capsys.readouterr().out
+    entities, _ = read_back(out)
+    assert entities["gripper/force"]["sim_time"] > 10
+    assert entities["ball/peak_force"]["sim_time"] == entities["gripper/force"]["sim_time"]
+    assert entities["mdp"]["sim_time"] >= 4 * 4  # four balls, >= 4 actions each
+    moving = [p for p, e in entities.items() if p.startswith("world/") and e["sim_time"] > 10]
+    assert len(moving) >= 5  # arm links, fingers and the ball
