@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 
 from .mdp import MDP, check_weights
 from .planning import _rewards, feature_counts, model_expected_features, soft_backward
@@ -91,12 +92,83 @@ def posterior_from_log_policy(mdp: MDP, log_pi: np.ndarray, obs: Observations) -
         X *= pit[t]
         X *= Ga[t]
         beta = X.sum(axis=0)
-        weight = alpha[t] / (alpha[t] * beta).sum(axis=0)
-        occupancy += np.einsum("asn...,sn...->as...", X, weight)
+        z = (alpha[t] * beta).sum(axis=0)
+        if not np.all(z > 0):
+            # the scaled messages underflowed (extreme weights): redo it in log space
+            return _log_space_posterior(mdp, log_pi, obs)
+        occupancy += np.einsum("asn...,sn...->as...", X, alpha[t] / z)
         beta /= beta.max(axis=0)
     occupancy /= N
     initial = _smoothed_initial(alpha[0], beta)  # beta is now beta_0
     return Posterior(feature_counts(mdp, occupancy), initial, log_c)
+
+
+def _segment_logsumexp(values: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    """``logsumexp`` of consecutive row segments of ``values`` beginning at ``starts``."""
+    m = np.maximum.reduceat(values, starts, axis=0)
+    seg = np.repeat(np.arange(len(starts)), np.diff(np.append(starts, len(values))))
+    shift = np.where(np.isfinite(m), m, 0.0)
+    with np.errstate(divide="ignore"):
+        return shift + np.log(np.add.reduceat(np.exp(values - shift[seg]), starts, axis=0))
+
+
+def _log_space_posterior(mdp: MDP, log_pi: np.ndarray, obs: Observations) -> Posterior:
+    """Forward-backward entirely in log space, over the non-zero transitions.
+
+    Slower than the scaled recursion (memory ``nnz x N x B``); used only when the
+    scaled messages underflow, which happens for weights of extreme magnitude.
+    """
+    H, A, S = mdp.horizon, mdp.n_actions, mdp.n_states
+    extra = log_pi.shape[3:]
+    N = obs.n_trajectories
+    lp = log_pi.reshape(H, A * S, 1, -1)  # [H, R, 1, B]
+    B = lp.shape[-1]
+    T = sp.coo_matrix(mdp._T)
+    rows, cols, logv = T.row, T.col, np.log(T.data)[:, None, None]
+    by_row = np.lexsort((cols, rows))
+    by_col = np.lexsort((rows, cols))
+    row_starts = np.flatnonzero(np.diff(np.append(-1, rows[by_row])))
+    col_ids, col_starts = np.unique(cols[by_col], return_index=True)
+    with np.errstate(divide="ignore"):
+        lE = np.log(obs.state_ev)[..., None]  # [H+1, S, N, 1]
+        lG = np.log(obs.action_ev)  # [H, A, N]
+        lp0 = np.log(mdp.initial)[:, None, None]
+    lG = np.repeat(lG, S, axis=1)[..., None]  # [H, R, N, 1]
+
+    la = np.empty((H + 1, S, N, B))
+    la[0] = lp0 + lE[0]
+    for t in range(H):
+        joint = la[t][None] + lp[t].reshape(A, S, 1, B) + lG[t].reshape(A, S, N, 1)
+        joint = joint.reshape(A * S, N, B)
+        vals = joint[rows[by_col]] + logv[by_col]
+        nxt = np.full((S, N, B), -np.inf)
+        nxt[col_ids] = _segment_logsumexp(vals, col_starts)
+        la[t + 1] = nxt + lE[t + 1]
+    log_lik = _logsumexp0(la[H])
+    if not np.all(np.isfinite(log_lik)):
+        raise ValueError("an observation has zero probability under the MDP and the policy")
+
+    occupancy = np.zeros((A * S, B))
+    lb = np.zeros((S, N, B))
+    for t in range(H - 1, -1, -1):
+        inner = lE[t + 1] + lb  # [S, N, B]
+        vals = inner[cols[by_row]] + logv[by_row]
+        ahead = _segment_logsumexp(vals, row_starts)  # [R, N, B] (every row has an entry)
+        lX = ahead + lp[t] + lG[t]
+        gamma = lX.reshape(A, S, N, B) + la[t][None] - log_lik[None, None]
+        occupancy += np.exp(gamma).sum(axis=2).reshape(A * S, B)
+        lb = _logsumexp0(lX.reshape(A, S, N, B))
+    post0 = np.exp(la[0] + lb - log_lik[None])
+    occupancy = (occupancy / N).reshape((A, S) + extra)
+    initial = post0.mean(axis=1).reshape((S,) + extra)
+    return Posterior(feature_counts(mdp, occupancy), initial, log_lik.reshape((N,) + extra))
+
+
+def _logsumexp0(x: np.ndarray) -> np.ndarray:
+    m = x.max(axis=0)
+    shift = np.where(np.isfinite(m), m, 0.0)
+    with np.errstate(divide="ignore"):
+        return shift + np.log(np.exp(x - shift).sum(axis=0))
 
 
 def _smoothed_initial(alpha0: np.ndarray, beta0: np.ndarray) -> np.ndarray:

@@ -126,8 +126,7 @@ def irl_star(
         res = minimize(objective, w0, method="Nelder-Mead", options=options)
         if best is None or res.fun < best.fun:
             best = res
-    return IRLResult(np.asarray(best.x), bool(best.success), str(best.message), int(best.nit),
-                     mu_e)
+    return IRLResult(np.asarray(best.x), bool(best.success), str(best.message), int(best.nit), mu_e)
 
 
 def _greedy(Q: np.ndarray, atol: float = 1e-9) -> np.ndarray:

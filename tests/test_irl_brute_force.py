@@ -221,3 +221,27 @@ def test_policy_value_of_soft_policy_matches_enumeration():
             for s, a, p in enumerate_trajectories(T, start, pi, mdp.horizon)
         )
         assert policy_value(mdp, w, pi)[s0] == pytest.approx(val, abs=1e-12)
+
+
+@pytest.mark.parametrize("case", [c for c in CASES if not c["deterministic"]])
+def test_log_space_forward_backward_matches_scaled_one(case):
+    from irl.inference import _log_space_posterior, posterior_from_log_policy
+    from irl.planning import _rewards, soft_backward
+    from irl.trajectory import as_observations
+
+    mdp, *_ = random_mdp(21, S=4, A=3, K=3, H=4, **case)
+    obs = as_observations(
+        mdp,
+        [
+            Trajectory([0, None, {1, 2}, None, 3], [1, None, None, {0, 2}]),
+            Trajectory([None] * 5, [None, 0, None, None]),
+        ],
+    )
+    W = np.random.default_rng(0).normal(size=(3, 3))
+    for weights in (W, W[0]):  # a batch of restarts and a single vector
+        log_pi, _ = soft_backward(mdp, _rewards(mdp, weights))
+        a = posterior_from_log_policy(mdp, log_pi, obs)
+        b = _log_space_posterior(mdp, log_pi, obs)
+        np.testing.assert_allclose(a.features, b.features, atol=1e-12)
+        np.testing.assert_allclose(a.initial, b.initial, atol=1e-12)
+        np.testing.assert_allclose(a.log_likelihood, b.log_likelihood, atol=1e-10)

@@ -12,6 +12,7 @@ from irl import (
     irl_star,
     maxent_irl,
     observed_log_likelihood,
+    posterior,
     soft_policy,
 )
 from irl.maxent import _dual_and_grad
@@ -169,3 +170,24 @@ def test_irl_star_runs_and_rejects_changing_occlusion():
     changed = occluded + [Trajectory([other, 2, 2, 2, 2, 2], [0] * 5)]
     with pytest.raises(ValueError, match="not applicable"):
         irl_star(mdp, changed)
+
+
+def test_extreme_weights_give_finite_posteriors():
+    """Scaled messages underflow at |w| = 100 on the grid; the log-space fallback takes over."""
+    import irl.inference
+
+    mdp, _ = grid_with_hidden_goal_column()
+    # (2,3) E (3,3) E, slips, (3,3) E, slips S to (3,2), N (3,3) N, slips: never absorbed
+    traj = Trajectory([8, 9, 9, 5, 9, 9], [1, 1, 1, 0, 0])
+    w = np.array([100.0, -100.0, -100.0])
+    calls = []
+    fallback = irl.inference._log_space_posterior
+    irl.inference._log_space_posterior = lambda *a: calls.append(1) or fallback(*a)
+    try:
+        post = posterior(mdp, w[None], [traj])
+    finally:
+        irl.inference._log_space_posterior = fallback
+    assert calls, "the scaled recursion was expected to underflow here"
+    np.testing.assert_allclose(post.features, [[5.0, 0.0, 0.0]])
+    assert np.all(np.isfinite(post.features)) and np.all(np.isfinite(post.log_likelihood))
+    np.testing.assert_allclose(post.initial.sum(axis=0), 1.0)

@@ -1,0 +1,250 @@
+"""UAV reconnaissance with ground cover (paper Sec. 4.1, Fig. 1, Fig. 3).
+
+A drone tracks a fugitive through a 3x4 grid of sectors, the Russell & Norvig world as
+the authors coded it: ``x = 1..4``, ``y = 1..3``, a wall at (2, 2), the safe sector
+(4, 3) and the penalty sector (4, 2), both absorbing. 11 states, 4 actions N/E/S/W.
+
+Transitions
+    The intended move succeeds with probability 0.9; the other 0.1 is split evenly over
+    the three other directions. A move into the wall or off the grid stays put. In the
+    two absorbing sectors every action stays.
+
+Features (binary, ``phi(s, a)``), in this order
+    0 ``move``     the fugitive takes an action in a non-absorbing sector (cost of movement);
+    1 ``goal``     the fugitive is in the safe sector (4, 3);
+    2 ``penalty``  the fugitive is in the penalty sector (4, 2).
+    "Reached" fires *while in* the absorbing sector, for every remaining step: this is what
+    the authors' padding of a trajectory by repeating its terminal state does. Movement does
+    not fire in an absorbing sector (the fugitive has stopped). The three features thus
+    partition the steps of a trajectory (exactly one fires at each of the ``H`` steps), so
+    a weight vector is identified only up to a common offset ``w + c 1``; policies, value
+    differences and the ILE do not depend on ``c``.
+
+True weights
+    :data:`TRUE_WEIGHTS` ``= [-1, 10, -10]``: the paper calls feature 1 a *cost* of movement
+    ("encourages I to reach the safe sector quickly"), so its weight is negative (the
+    authors' code uses +0.1 with weights kept positive). Because the features partition the
+    steps, only ``w_goal - w_move = 11`` and ``w_penalty - w_move = -9`` matter: a step in the
+    safe sector beats a step on the move by 11, a step in the penalty sector loses 9. The
+    optimal finite-horizon policy heads for (4, 3) and never aims at (4, 2) while it matters.
+    With ``H = 5`` the state ``s_H`` earns nothing, so the last action is free (all actions
+    tie; ties go to the lowest index, N), and where the safe sector is out of reach before
+    the horizon (e.g. from (1, 1), 5 moves away) only avoiding the penalty counts.
+
+Occlusion (what the drone sees), as :class:`irl.Trajectory` observations: an occluded step's
+state is the *set* of hidden sectors (the fugitive is "somewhere in the forest") and the action
+taken there is hidden; a visible step shows its sector and its action.
+
+    ``none``    everything visible;
+    ``fixed``   the forest :data:`FOREST` = the goal column x = 4, {(4, 1), (4, 2), (4, 3)}, the
+                same for every trajectory (the authors' "goal column hidden" test). Both reward
+                features fire only inside it, so MaxEnt IRL that ignores hidden steps gets no
+                gradient for them;
+    ``random``  each trajectory is seen through a 3x3 window centred on an observer sector drawn
+                uniformly from the 11 states (clipped at the grid's edges): between 3 and 8
+                sectors are visible, the rest is hidden, and the set changes between trajectories.
+
+Demonstrations: ``H = 5`` actions (6 states) from a uniformly random non-absorbing start, sampled
+with the stochastic transitions from the fugitive's policy: by default the *hard-optimal*
+finite-horizon policy for :data:`TRUE_WEIGHTS` (as the authors did: "the policy output from its
+MDP"), or the soft-optimal (maximum causal entropy) one with ``expert="soft"``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from irl import MDP, Trajectory, optimal_policy, soft_policy
+
+WIDTH, HEIGHT = 4, 3
+WALL = (2, 2)
+GOAL = (4, 3)
+PENALTY = (4, 2)
+ACTIONS = ("N", "E", "S", "W")
+#: (dx, dy) per action, in the order of :data:`ACTIONS`.
+MOVES = ((0, 1), (1, 0), (0, -1), (-1, 0))
+FEATURES = ("move", "goal", "penalty")
+SUCCESS = 0.9
+HORIZON = 5
+
+#: The 11 sectors, state index -> (x, y); row-major from (1, 1).
+SECTORS: tuple[tuple[int, int], ...] = tuple(
+    (x, y) for y in range(1, HEIGHT + 1) for x in range(1, WIDTH + 1) if (x, y) != WALL
+)
+N_STATES = len(SECTORS)
+N_ACTIONS = len(ACTIONS)
+_INDEX = {xy: i for i, xy in enumerate(SECTORS)}
+
+#: Movement cost (negative), safe sector reward, penalty (see module docstring).
+TRUE_WEIGHTS = np.array([-1.0, 10.0, -10.0])
+
+OCCLUSIONS = ("none", "fixed", "random")
+
+
+def state_index(x: int, y: int) -> int:
+    """State index of sector ``(x, y)``; ValueError for the wall or outside the grid."""
+    try:
+        return _INDEX[(int(x), int(y))]
+    except KeyError:
+        raise ValueError(f"({x}, {y}) is not a sector of the 3x4 grid (wall at {WALL})") from None
+
+
+GOAL_STATE = state_index(*GOAL)
+PENALTY_STATE = state_index(*PENALTY)
+ABSORBING = frozenset({GOAL_STATE, PENALTY_STATE})
+NON_ABSORBING = tuple(s for s in range(N_STATES) if s not in ABSORBING)
+#: The fixed forest: the goal column x = 4.
+FOREST = frozenset(state_index(4, y) for y in range(1, HEIGHT + 1))
+
+
+def _step(s: int, a: int) -> int:
+    x, y = SECTORS[s]
+    dx, dy = MOVES[a]
+    return _INDEX.get((x + dx, y + dy), s)  # wall or edge: stay
+
+
+def transition_matrix(success: float = SUCCESS) -> np.ndarray:
+    """Dense ``T[s, a, s']`` (paper Sec. 4.1): intended move w.p. ``success``, else uniform."""
+    if not 0.0 <= success <= 1.0:
+        raise ValueError(f"success probability must lie in [0, 1], got {success}")
+    slip = (1.0 - success) / (N_ACTIONS - 1)
+    T = np.zeros((N_STATES, N_ACTIONS, N_STATES))
+    for s in range(N_STATES):
+        for a in range(N_ACTIONS):
+            if s in ABSORBING:
+                T[s, a, s] = 1.0
+                continue
+            for d in range(N_ACTIONS):
+                T[s, a, _step(s, d)] += success if d == a else slip
+    return T
+
+
+def feature_matrix() -> np.ndarray:
+    """Binary ``phi[s, a, k]`` for k = move, goal, penalty (module docstring)."""
+    phi = np.zeros((N_STATES, N_ACTIONS, len(FEATURES)))
+    phi[list(NON_ABSORBING), :, 0] = 1.0
+    phi[GOAL_STATE, :, 1] = 1.0
+    phi[PENALTY_STATE, :, 2] = 1.0
+    return phi
+
+
+def initial_distribution() -> np.ndarray:
+    """Uniform over the 9 non-absorbing sectors."""
+    p0 = np.zeros(N_STATES)
+    p0[list(NON_ABSORBING)] = 1.0 / len(NON_ABSORBING)
+    return p0
+
+
+def make_mdp(horizon: int = HORIZON, success: float = SUCCESS) -> MDP:
+    """The fugitive's finite-horizon MDP (``horizon`` actions per trajectory)."""
+    return MDP(transition_matrix(success), feature_matrix(), initial_distribution(), horizon)
+
+
+def window_hidden(center: int) -> frozenset[int]:
+    """Sectors outside the 3x3 window centred on state ``center`` (the occluded ones)."""
+    if not 0 <= center < N_STATES:
+        raise ValueError(f"observer sector must be a state index in 0..{N_STATES - 1}")
+    cx, cy = SECTORS[center]
+    return frozenset(s for s, (x, y) in enumerate(SECTORS) if abs(x - cx) > 1 or abs(y - cy) > 1)
+
+
+def hidden_sets(occlusion: str, n: int, rng: np.random.Generator) -> list[frozenset[int]]:
+    """The occluded sectors of each of ``n`` trajectories under an occlusion model."""
+    if occlusion == "none":
+        return [frozenset()] * n
+    if occlusion == "fixed":
+        return [FOREST] * n
+    if occlusion == "random":
+        return [window_hidden(int(c)) for c in rng.integers(N_STATES, size=n)]
+    raise ValueError(f"occlusion must be one of {OCCLUSIONS}, got {occlusion!r}")
+
+
+def expert_policy(mdp: MDP, expert: str = "hard", weights=TRUE_WEIGHTS) -> np.ndarray:
+    """The fugitive's policy as ``[H, S, A]`` probabilities: hard-optimal or soft-optimal."""
+    w = np.asarray(weights, dtype=float)
+    if expert == "hard":
+        pi = np.zeros((mdp.horizon, mdp.n_states, mdp.n_actions))
+        det = optimal_policy(mdp, w)
+        np.put_along_axis(pi, det[..., None], 1.0, axis=2)
+        return pi
+    if expert == "soft":
+        return np.asarray(soft_policy(mdp, w))
+    raise ValueError(f"expert must be 'hard' or 'soft', got {expert!r}")
+
+
+def sample_paths(
+    transition: np.ndarray, policy: np.ndarray, n: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` complete paths: states ``[n, H+1]`` and actions ``[n, H]`` (int arrays).
+
+    Starts are uniform over the non-absorbing sectors; actions follow ``policy [H, S, A]``
+    and moves follow ``transition [S, A, S]``.
+    """
+    H = policy.shape[0]
+    states = np.empty((n, H + 1), dtype=np.int64)
+    actions = np.empty((n, H), dtype=np.int64)
+    states[:, 0] = rng.choice(np.array(NON_ABSORBING), size=n)
+    for t in range(H):
+        p = policy[t, states[:, t]]
+        actions[:, t] = _categorical(p, rng)
+        states[:, t + 1] = _categorical(transition[states[:, t], actions[:, t]], rng)
+    return states, actions
+
+
+def _categorical(p: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    c = np.cumsum(p, axis=1)
+    u = rng.random(len(p)) * c[:, -1]
+    return np.minimum((u[:, None] >= c).sum(axis=1), p.shape[1] - 1)
+
+
+def observe(states: Iterable[int], actions: Iterable[int], hidden: frozenset[int]) -> Trajectory:
+    """What the drone sees of one path: hidden sectors become the set ``hidden``, their
+    actions ``None``; visible steps keep their sector and action."""
+    hidden = frozenset(int(h) for h in hidden)
+    st = [int(s) for s in states]
+    ac = [int(a) for a in actions]
+    obs_s: list = [hidden if s in hidden else s for s in st]
+    obs_a: list = [None if s in hidden else a for s, a in zip(st[:-1], ac, strict=True)]
+    return Trajectory(obs_s, obs_a)
+
+
+def demonstrations(
+    n: int,
+    occlusion: str = "none",
+    seed: int | np.random.Generator | None = 0,
+    expert: str = "hard",
+    mdp: MDP | None = None,
+) -> tuple[list[Trajectory], np.ndarray, np.ndarray, list[frozenset[int]]]:
+    """``n`` observed demonstrations and the truth behind them.
+
+    Returns ``(trajectories, states, actions, hidden)``: the observations, the complete paths
+    (``[n, H+1]``, ``[n, H]``) and each trajectory's occluded set.
+    """
+    if n < 0:
+        raise ValueError(f"number of trajectories must be >= 0, got {n}")
+    rng = np.random.default_rng(seed)
+    mdp = make_mdp() if mdp is None else mdp
+    pi = expert_policy(mdp, expert)
+    states, actions = sample_paths(np.asarray(mdp.transition), pi, n, rng)
+    hidden = hidden_sets(occlusion, n, rng)
+    trajs = [observe(s, a, h) for s, a, h in zip(states, actions, hidden, strict=True)]
+    return trajs, states, actions, hidden
+
+
+def render(values: np.ndarray | None = None) -> str:
+    """ASCII picture of the grid (top row y = 3), optionally with one number per state."""
+    rows = []
+    for y in range(HEIGHT, 0, -1):
+        cells = []
+        for x in range(1, WIDTH + 1):
+            if (x, y) == WALL:
+                cells.append("  ###  ")
+                continue
+            s = state_index(x, y)
+            tag = "G" if s == GOAL_STATE else "P" if s == PENALTY_STATE else " "
+            tag += "f" if s in FOREST else " "
+            cells.append(f"{tag}{values[s]:5.1f}" if values is not None else f"  {tag}   ")
+        rows.append("|".join(cells))
+    return "\n".join(rows)
