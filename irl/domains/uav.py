@@ -10,26 +10,31 @@ Transitions
     two absorbing sectors every action stays.
 
 Features (binary, ``phi(s, a)``), in this order
-    0 ``move``     the fugitive takes an action in a non-absorbing sector (cost of movement);
+    0 ``move``     cost of movement: fires on every action in every state ("it is used at all
+                   states and actions", Sec. 4.1), also in the two absorbing sectors, where the
+                   padded trajectory keeps acting (the authors pad by repeating the terminal
+                   state);
     1 ``goal``     the fugitive is in the safe sector (4, 3);
     2 ``penalty``  the fugitive is in the penalty sector (4, 2).
-    "Reached" fires *while in* the absorbing sector, for every remaining step: this is what
-    the authors' padding of a trajectory by repeating its terminal state does. Movement does
-    not fire in an absorbing sector (the fugitive has stopped). The three features thus
-    partition the steps of a trajectory (exactly one fires at each of the ``H`` steps), so
-    a weight vector is identified only up to a common offset ``w + c 1``; policies, value
-    differences and the ILE do not depend on ``c``.
+    "Reached" fires *while in* the absorbing sector, for every remaining step (the padding
+    again), so reaching the safe sector sooner earns more: that is the speed incentive.
+    With a fixed horizon ``move`` fires exactly ``H`` times in every trajectory, so its
+    weight changes no policy and no value difference (it is not identifiable; MaxEnt's
+    gradient for it is 0). We keep it because the paper has it. An earlier version fired it
+    only outside the absorbing sectors; that is the same family of rewards reparametrised
+    (the three features then partition the steps), but the core's box ``|w| <= 100`` then
+    clips ``w_move`` and ``w_penalty`` to the same -100 and makes the penalty look as good
+    as moving: measured over 30 runs, ILE at n = 5 was 7.4 against 4.1 with this version.
 
 True weights
-    :data:`TRUE_WEIGHTS` ``= [-1, 10, -10]``: the paper calls feature 1 a *cost* of movement
-    ("encourages I to reach the safe sector quickly"), so its weight is negative (the
-    authors' code uses +0.1 with weights kept positive). Because the features partition the
-    steps, only ``w_goal - w_move = 11`` and ``w_penalty - w_move = -9`` matter: a step in the
-    safe sector beats a step on the move by 11, a step in the penalty sector loses 9. The
-    optimal finite-horizon policy heads for (4, 3) and never aims at (4, 2) while it matters.
-    With ``H = 5`` the state ``s_H`` earns nothing, so the last action is free (all actions
-    tie; ties go to the lowest index, N), and where the safe sector is out of reach before
-    the horizon (e.g. from (1, 1), 5 moves away) only avoiding the penalty counts.
+    :data:`TRUE_WEIGHTS` ``= [-1, 10, -10]``: the paper calls feature 1 a *cost* of movement,
+    so its weight is negative (the authors' code uses +0.1 with weights kept positive; any
+    value gives the same policies). Per step: -1 on the move, +9 in the safe sector, -11 in
+    the penalty sector. The optimal finite-horizon policy heads for (4, 3) and never aims at
+    (4, 2) while it matters. With ``H = 5`` the state ``s_H`` earns nothing, so the last
+    action is free (all actions tie; ties go to the lowest index, N), and where the safe
+    sector is out of reach before the horizon (e.g. from (1, 1), 5 moves away) only avoiding
+    the penalty counts.
 
 Occlusion (what the drone sees), as :class:`irl.Trajectory` observations: an occluded step's
 state is the *set* of hidden sectors (the fugitive is "somewhere in the forest") and the action
@@ -124,7 +129,7 @@ def transition_matrix(success: float = SUCCESS) -> np.ndarray:
 def feature_matrix() -> np.ndarray:
     """Binary ``phi[s, a, k]`` for k = move, goal, penalty (module docstring)."""
     phi = np.zeros((N_STATES, N_ACTIONS, len(FEATURES)))
-    phi[list(NON_ABSORBING), :, 0] = 1.0
+    phi[:, :, 0] = 1.0
     phi[GOAL_STATE, :, 1] = 1.0
     phi[PENALTY_STATE, :, 2] = 1.0
     return phi

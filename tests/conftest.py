@@ -1,0 +1,6 @@
+"""Test configuration: one BLAS thread, as the ``emirl`` CLI uses (see experiments/cli.py)."""
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("MUJOCO_GL", "egl")
