@@ -16,8 +16,17 @@ import dm_env
 import numpy as np
 from dm_env import specs
 
-from irl.domains.sorting import N_ACTIONS, N_POSITIONS, N_TIME_BINS, N_TYPES, BallPosition, BallType
-from sim.pincher_sim import PincherSim, SimConfig, SortingState, applicable_actions
+from irl.domains.sorting import (
+    N_ACTIONS,
+    N_POSITIONS,
+    N_TIME_BINS,
+    N_TYPES,
+    BallPosition,
+    BallType,
+    SortingState,
+    applicable_actions,
+)
+from sim.pincher_sim import PincherSim, SimConfig
 
 
 class SortingEnv(dm_env.Environment):
@@ -61,7 +70,7 @@ class SortingEnv(dm_env.Environment):
         if not 0 <= a < N_ACTIONS:
             raise ValueError(f"action must be in 0..{N_ACTIONS - 1}, got {action!r}")
         prev = self._state
-        if a in applicable_actions(prev):
+        if a in applicable_actions(prev.ball_position, prev.holding_ball):
             self._state = self.sim.execute(a).state
         self._steps += 1
         reward = 0.0 if self._reward_fn is None else float(

@@ -17,7 +17,8 @@ RELEASE_SOFT    lower into the bin, open slowly, rise                           
 ==============  ===============================================================  ===========
 
 An action that is not applicable in the current state raises ``ValueError`` (see
-:func:`applicable_actions`). The MDP state is read from the physics, never from the MDP:
+:func:`irl.domains.sorting.applicable_actions`). The MDP state is read from the physics,
+never from the MDP:
 ``holding_ball`` = both finger pads touch the ball, ``ball_position`` from where the ball
 is (pick spot, centre pad, inside a bin's footprint, or else ``DROPPED``).
 
@@ -33,41 +34,24 @@ that a grasp knocks off the pick spot). After a drop the ball's fall and landing
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
-from irl.domains.sorting import Action, BallPosition, BallType, time_bin
+from irl.domains.sorting import (
+    Action,
+    BallPosition,
+    BallType,
+    SortingState,
+    applicable_actions,
+    time_bin,
+)
 from sim import ik
 from sim.scene import BALL_RADIUS, BALL_SPECS, ROBOT, Scene, build_scene
 
 #: contact impedance of the ball types (must match models/pincher/arena.xml)
 HARD_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
 SOFT_SOLIMP = (0.7, 0.95, 0.002, 0.5, 2.0)
-
-
-class SortingState(NamedTuple):
-    """The MDP state factors (paper Sec. 4.1), read from the simulator."""
-
-    ball_position: BallPosition
-    ball_type: BallType
-    holding_ball: bool
-    time_bin: int
-
-
-def applicable_actions(state: SortingState) -> tuple[Action, ...]:
-    """Actions the simulator accepts in ``state`` (others raise ValueError)."""
-    pos, held = state.ball_position, state.holding_ball
-    if pos == BallPosition.TABLE and not held:
-        return (Action.GRAB_HARD, Action.GRAB_SOFT)
-    if pos == BallPosition.TABLE and held:
-        return (Action.MOVE_CENTER,)
-    if pos == BallPosition.CENTER and held:
-        return (Action.MOVE_BIN1, Action.MOVE_BIN2)
-    if pos in (BallPosition.BIN1, BallPosition.BIN2) and held:
-        return (Action.RELEASE_HARD, Action.RELEASE_SOFT)
-    return ()
 
 
 @dataclass(frozen=True)
@@ -433,7 +417,7 @@ class PincherSim:
         """Run the primitive of ``action``; ValueError if it is not applicable now."""
         action = Action(action)
         before = self.state()
-        if action not in applicable_actions(before):
+        if action not in applicable_actions(before.ball_position, before.holding_ball):
             raise ValueError(f"action {action.name} is not applicable in state {before}")
         cfg = self.config
         peak0 = self.peak_force

@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from irl.domains.sorting import Action, BallPosition, BallType
-from sim.pincher_sim import PincherSim, SimConfig, SortingState, Trace
+from irl.domains.sorting import Action, BallPosition, BallType, SortingState
+from sim.pincher_sim import PincherSim, SimConfig, Trace
 
 Policy = Callable[[SortingState], Action]
 
@@ -53,7 +53,7 @@ def run_ball(sim: PincherSim, ball_type: BallType, policy: Policy,
 
     The policy sees :class:`SortingState` (ball_position incl. DROPPED, ball_type,
     holding_ball, time bin of the previous primitive). A policy that returns an action
-    that is not applicable raises ValueError (see :func:`sim.pincher_sim.applicable_actions`).
+    that is not applicable raises ValueError (see :func:`irl.domains.sorting.applicable_actions`).
     """
     state = sim.reset_ball(BallType(ball_type), rng, trace=trace)
     out = BallOutcome(BallType(ball_type), None, False, False, 0.0)

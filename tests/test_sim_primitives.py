@@ -4,7 +4,7 @@ import dm_env
 import numpy as np
 import pytest
 
-from irl.domains.sorting import N_TIME_BINS, Action, BallPosition, BallType
+from irl.domains.sorting import N_TIME_BINS, Action, BallPosition, BallType, applicable_actions
 from sim.env import SortingEnv
 from sim.pincher_sim import (
     BallParams,
@@ -12,7 +12,6 @@ from sim.pincher_sim import (
     SimConfig,
     Trace,
     Variability,
-    applicable_actions,
 )
 from sim.runner import run_ball, run_sort, scripted_policy
 
@@ -41,7 +40,7 @@ def carry(sim, p, gentle, bin_action=Action.MOVE_BIN1):
     seq[2] = bin_action
     results = []
     for a in seq:
-        if a not in applicable_actions(sim.state()):
+        if a not in applicable_actions(sim.state().ball_position, sim.state().holding_ball):
             break
         results.append(sim.execute(a))
     return results
@@ -142,7 +141,7 @@ def test_drop_is_detected_and_ends_the_ball(nominal):
     sim.reset_ball(icy, trace=trace)
     out = None
     for a in SEQ[True]:
-        if a not in applicable_actions(sim.state()):
+        if a not in applicable_actions(sim.state().ball_position, sim.state().holding_ball):
             break
         out = sim.execute(a)
         if out.dropped:

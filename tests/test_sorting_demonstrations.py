@@ -31,7 +31,8 @@ def test_human_sorts_24_balls_six_of_each(demos):
         target = Action.MOVE_BIN1 if bt in (1, 2) else Action.MOVE_BIN2
         assert t.actions == (gentle, Action.MOVE_CENTER, target, release)
         last = so.decode(t.states[-1])
-        assert last.position in (BallPosition.BIN1, BallPosition.BIN2) and not last.holding
+        assert last.ball_position in (BallPosition.BIN1, BallPosition.BIN2)
+        assert not last.holding_ball
 
 
 def test_demonstrations_are_seeded(human, demos):

@@ -74,17 +74,17 @@ def test_applicability_rules(human):
     for s in range(so.N_STATES):
         st = so.decode(s)
         allowed = {Action(a) for a in np.flatnonzero(human.applicable[s])}
-        if st.position == BallPosition.TABLE and not st.holding:
+        if st.ball_position == BallPosition.TABLE and not st.holding_ball:
             assert allowed == {Action.GRAB_HARD, Action.GRAB_SOFT}
-        elif st.position == BallPosition.TABLE:
+        elif st.ball_position == BallPosition.TABLE:
             assert allowed == {Action.MOVE_CENTER}
-        elif st.position == BallPosition.CENTER and st.holding:
+        elif st.ball_position == BallPosition.CENTER and st.holding_ball:
             assert allowed == {Action.MOVE_BIN1, Action.MOVE_BIN2}
-        elif st.position in (BallPosition.BIN1, BallPosition.BIN2) and st.holding:
+        elif st.ball_position in (BallPosition.BIN1, BallPosition.BIN2) and st.holding_ball:
             assert allowed == {Action.RELEASE_HARD, Action.RELEASE_SOFT}
         else:  # terminal
             assert allowed == {so.ABSORBING_ACTION}
-            assert so.is_terminal(st.position, st.holding)
+            assert so.is_terminal(st.ball_position, st.holding_ball)
 
 
 @pytest.mark.parametrize("mdp_name", ["human", "robot"])
@@ -93,7 +93,7 @@ def test_terminal_states_absorb_with_zero_features(mdp_name, request):
     T = dense(mdp)
     for s in range(so.N_STATES):
         st = so.decode(s)
-        if so.is_terminal(st.position, st.holding):
+        if so.is_terminal(st.ball_position, st.holding_ball):
             assert T[s, int(so.ABSORBING_ACTION), s] == 1.0
             assert not mdp.features[s].any()
 

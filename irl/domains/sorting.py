@@ -144,11 +144,11 @@ TRUE_WEIGHTS = np.array([1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, -0.5, 0.5, -0.5
 
 
 class SortingState(NamedTuple):
-    """The four state factors of paper Sec. 4.1."""
+    """The four state factors of paper Sec. 4.1 (the simulator reports the same tuple)."""
 
-    position: BallPosition
+    ball_position: BallPosition
     ball_type: BallType
-    holding: bool
+    holding_ball: bool
     time_bin: int
 
 
@@ -401,7 +401,7 @@ def sorting_mdp(
     bins = np.arange(N_TIME_BINS)
     for s in range(N_STATES):
         st = decode(s)
-        acts = applicable_actions(st.position, st.holding)
+        acts = applicable_actions(st.ball_position, st.holding_ball)
         for a in Action:
             if a not in acts:  # inapplicable or terminal: self-loop
                 put(s, int(a), np.array([s]), np.array([1.0]))
@@ -411,7 +411,7 @@ def sorting_mdp(
             share = [(a, p_intended if others else 1.0)]
             share += [(b, (1.0 - p_intended) / len(others)) for b in others]
             for b, q in share:
-                key = _intended(st.position, b)
+                key = _intended(st.ball_position, b)
                 outcome[key] = outcome.get(key, 0.0) + q
             if drop is not None and a in GRAB_ACTIONS:
                 p = drop["soft" if a.gentle else "hard"]
@@ -642,7 +642,7 @@ def policy_callback(mdp: MDP, weights=None, policy: np.ndarray | None = None):
     def act(ball_position, ball_type=None, holding=None, time_bin=None, t: int = 0) -> Action:
         if ball_type is None and holding is None and time_bin is None:
             # one state argument: any 4-tuple (position, type, holding, time bin), e.g. the
-            # simulator's ``sim.pincher_sim.SortingState``
+            # a SortingState, as the simulator reports it
             ball_position, ball_type, holding, time_bin = ball_position
         if isinstance(t, bool) or not isinstance(t, (int, np.integer)) or t < 0:
             raise ValueError(f"t must be a non-negative int, got {t!r}")
