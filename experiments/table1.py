@@ -165,7 +165,7 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     if args.seeds < 1 or args.balls_per_type < 1 or args.workers < 1:
-        raise SystemExit("--seeds, --balls-per-type and --workers must be >= 1")
+        raise ValueError("--seeds, --balls-per-type and --workers must be >= 1")
     calibration = calibration_path(args.calibration, args.paper_drop)
     drops = drop_rates(calibration)
     seeds = list(range(args.seed, args.seed + args.seeds))
