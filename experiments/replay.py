@@ -5,11 +5,20 @@ method's robot policy on the Pincher ball by ball with tracing on, and writes
 every body pose on a ``sim_time`` timeline, the MDP state and chosen action as
 text, gripper force and per-ball peak contact force as plots, and drop / damage
 events. Open it with ``rerun run.rrd``.
+
+With ``--frames DIR`` it also renders the run to ``DIR/frame_00000.png``, ... at ``--fps``
+frames per second of simulated time (``--size WxH``, the camera of :mod:`sim.view`): each
+frame sets the recorded ``qpos`` (the latest sample at or before the frame's time) and the
+ball's material, runs ``mj_forward`` and renders with ``mujoco.Renderer``. Turn them into a
+video with ``ffmpeg -framerate 30 -i DIR/frame_%05d.png -pix_fmt yuv420p run.mp4``.
 """
 
 from __future__ import annotations
 
+import re
 import time
+from collections import deque
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -18,10 +27,108 @@ from experiments.methods import METHODS, learn_rewards
 from experiments.table1 import CORRECT_BIN, calibration_path, make_robot, score, sim_policy
 from irl.domains.sorting import human_demonstrations
 
+FRAME_PATTERN = "frame_%05d.png"
+_FRAME_RE = re.compile(r"frame_(\d{5,})\.png")
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """``"640x480"`` -> ``(640, 480)``; ValueError for anything else."""
+    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", str(text))
+    if m is None:
+        raise ValueError(f"size must be WIDTHxHEIGHT in pixels, e.g. 640x480, got {text!r}")
+    width, height = int(m.group(1)), int(m.group(2))
+    if width < 1 or height < 1:
+        raise ValueError(f"size must be at least 1x1 pixels, got {text!r}")
+    return width, height
+
+
+def _check_fps(fps) -> float:
+    try:
+        value = float(fps)
+    except (TypeError, ValueError):
+        raise ValueError(f"fps must be a number > 0, got {fps!r}") from None
+    if not np.isfinite(value) or value <= 0:
+        raise ValueError(f"fps must be a number > 0, got {fps!r}")
+    return value
+
+
+def frame_indices(times: np.ndarray, fps: float) -> np.ndarray:
+    """Index of the sample shown by each frame: frame k is at ``times[0] + k / fps`` (up to
+    ``times[-1]``) and shows the latest sample at or before that time."""
+    times = np.asarray(times, dtype=float)
+    n = int(np.floor((times[-1] - times[0]) * fps + 1e-9)) + 1
+    at = times[0] + np.arange(n) / fps
+    return np.clip(np.searchsorted(times, at, side="right") - 1, 0, times.size - 1)
+
+
+def write_frames(model, times, qpos, frames_dir: Path, fps: float = 30.0,
+                 size: tuple[int, int] = (640, 480), geom_matid: dict | None = None) -> int:
+    """Render the run to ``frames_dir/frame_%05d.png``; returns the number of frames.
+
+    ``times [N]`` (increasing) and ``qpos [N, nq]`` are the recorded samples;
+    ``geom_matid`` maps a geom id to its material id per sample (``[N]``), for geoms whose
+    material changed during the run (the ball's colour is set per ball). Leftover
+    ``frame_*.png`` of an earlier, longer run in ``frames_dir`` are removed so that
+    ``ffmpeg -i frame_%05d.png`` sees this run only. ``model`` is left as it was.
+    """
+    import mujoco
+    from PIL import Image
+
+    from sim.view import scene_camera
+
+    fps = _check_fps(fps)
+    width, height = size
+    off_w, off_h = int(model.vis.global_.offwidth), int(model.vis.global_.offheight)
+    if not (1 <= width <= off_w and 1 <= height <= off_h):
+        raise ValueError(f"size must be between 1x1 and the model's offscreen buffer "
+                         f"{off_w}x{off_h}, got {width}x{height}")
+    times = np.asarray(times, dtype=float)
+    qpos = np.asarray(qpos, dtype=float)
+    if times.ndim != 1 or times.size == 0 or qpos.shape != (times.size, model.nq):
+        raise ValueError(f"need times [N] and qpos [N, nq={model.nq}], got {times.shape} and "
+                         f"{qpos.shape}")
+    geom_matid = {} if geom_matid is None else geom_matid
+    saved = {g: int(model.geom_matid[g]) for g in geom_matid}
+    frames_dir = Path(frames_dir)
+    frames_dir.mkdir(parents=True, exist_ok=True)
+    data = mujoco.MjData(model)
+    cam = scene_camera()
+    idx = frame_indices(times, fps)
+    def save(pixels: np.ndarray, k: int) -> None:
+        Image.fromarray(pixels).save(frames_dir / (FRAME_PATTERN % k), compress_level=3)
+
+    pending: deque[Future] = deque()
+    # PNG encoding (zlib releases the GIL) overlaps the next frame's rendering
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        try:
+            with mujoco.Renderer(model, height, width) as renderer:
+                for k, i in enumerate(idx):
+                    for g, mats in geom_matid.items():
+                        model.geom_matid[g] = mats[i]
+                    data.qpos[:] = qpos[i]
+                    data.time = times[i]
+                    mujoco.mj_forward(model, data)
+                    renderer.update_scene(data, cam)
+                    pending.append(pool.submit(save, renderer.render(), k))  # a fresh array
+                    while len(pending) > 4:
+                        pending.popleft().result()
+            while pending:
+                pending.popleft().result()
+        finally:
+            for g, mat in saved.items():
+                model.geom_matid[g] = mat
+    for old in frames_dir.glob("frame_*.png"):
+        m = _FRAME_RE.fullmatch(old.name)
+        if m is not None and int(m.group(1)) >= len(idx):
+            old.unlink()
+    return len(idx)
+
 
 def record_run(method: str, seed: int, out: Path, calibration: Path | None, n_per_type: int = 6,
-               restarts: int = 10, every: int = 10) -> dict:
-    """Run one seed's policy for ``method`` with tracing and write the recording."""
+               restarts: int = 10, every: int = 10, frames: Path | None = None,
+               fps: float = 30.0, size: tuple[int, int] = (640, 480)) -> dict:
+    """Run one seed's policy for ``method`` with tracing and write the recording (and, with
+    ``frames``, the PNG frames: see :func:`write_frames`)."""
     from sim.pincher_sim import PincherSim, Trace
     from sim.recording import write_recording
     from sim.runner import ball_sequence, run_ball
@@ -32,7 +139,8 @@ def record_run(method: str, seed: int, out: Path, calibration: Path | None, n_pe
 
     rng = np.random.default_rng(seed)  # the same order, placement and physics as table1
     sim = PincherSim()
-    times, xpos, xquat, grip, peak = [], [], [], [], []
+    times, xpos, xquat, qpos, mats, grip, peak = [], [], [], [], [], [], []
+    ball_geom = int(sim.scene.ball_geom[0])
     texts, events, outcomes = [], [], []
     offset = 0.0
     for i, ball_type in enumerate(ball_sequence(n_per_type, rng)):
@@ -47,6 +155,8 @@ def record_run(method: str, seed: int, out: Path, calibration: Path | None, n_pe
         times.append(t)
         xpos.append(arr["xpos"])
         xquat.append(arr["xquat"])
+        qpos.append(arr["qpos"])
+        mats.append(np.full(len(t), sim.model.geom_matid[ball_geom]))  # this ball's colour
         grip.append(arr["gripper_force"])
         force = arr["ball_force"].reshape(len(t), -1).max(axis=1)
         peak.append(np.maximum.accumulate(force))
@@ -77,6 +187,12 @@ def record_run(method: str, seed: int, out: Path, calibration: Path | None, n_pe
     result = score(outcomes)
     result["frames"] = int(times.size)
     result["path"] = str(path)
+    if frames is not None:
+        start = time.perf_counter()
+        result["png_frames"] = write_frames(sim.model, times, np.concatenate(qpos), frames,
+                                            fps=fps, size=size,
+                                            geom_matid={ball_geom: np.concatenate(mats)})
+        result["png_seconds"] = time.perf_counter() - start
     return result
 
 
@@ -94,16 +210,31 @@ def add_arguments(parser) -> None:
     parser.add_argument("--restarts", type=int, default=10, help="EM restarts (default 10)")
     parser.add_argument("--calibration", type=Path, default=None, help="calibration JSON")
     parser.add_argument("--paper-drop", action="store_true", help="drop rates 0.11 / 0.17")
+    parser.add_argument("--frames", type=Path, default=None, metavar="DIR",
+                        help="also render PNG frames DIR/frame_00000.png, ...")
+    parser.add_argument("--fps", type=float, default=30.0,
+                        help="PNG frames per second of simulated time (default 30)")
+    parser.add_argument("--size", default="640x480", metavar="WxH",
+                        help="PNG frame size in pixels (default 640x480)")
 
 
 def run(args) -> int:
     start = time.perf_counter()
+    fps = _check_fps(args.fps)  # bad --fps / --size fail before the run, not after it
+    size = parse_size(args.size)
     calibration = calibration_path(args.calibration, args.paper_drop)
     res = record_run(args.method, args.seed, args.out, calibration, n_per_type=args.balls_per_type,
-                     restarts=args.restarts, every=args.every)
+                     restarts=args.restarts, every=args.every, frames=args.frames, fps=fps,
+                     size=size)
     balls = 4 * args.balls_per_type
     print(f"{args.method}, seed {args.seed}: sorted {res['sorted']}/{balls}, dropped "
-          f"{res['dropped']}, damaged {res['damaged']}; {res['frames']} frames")
-    print(f"wrote {res['path']} in {time.perf_counter() - start:.1f} s; open it with "
+          f"{res['dropped']}, damaged {res['damaged']}; {res['frames']} recorded samples")
+    elapsed = time.perf_counter() - start - res.get("png_seconds", 0.0)
+    print(f"wrote {res['path']} in {elapsed:.1f} s; open it with "
           f"`rerun {res['path']}`")
+    if args.frames is not None:
+        pattern = Path(args.frames) / FRAME_PATTERN
+        print(f"wrote {res['png_frames']} PNG frames ({size[0]}x{size[1]}, {fps:g} fps) to "
+              f"{args.frames} in {res['png_seconds']:.1f} s; make a video with "
+              f"`ffmpeg -framerate {fps:g} -i {pattern} -pix_fmt yuv420p run.mp4`")
     return 0

@@ -133,6 +133,7 @@ class Trace:
     times: list = field(default_factory=list)
     xpos: list = field(default_factory=list)
     xquat: list = field(default_factory=list)
+    qpos: list = field(default_factory=list)  # [nq] per sample, to re-render with mj_forward
     gripper_force: list = field(default_factory=list)
     ball_force: list = field(default_factory=list)
     events: list = field(default_factory=list)  # (time, text)
@@ -140,12 +141,14 @@ class Trace:
 
     def arrays(self) -> dict[str, np.ndarray]:
         """``times [N]``, ``xpos [N, nbody, 3]``, ``xquat [N, nbody, 4]``,
-        ``gripper_force [N]``, ``ball_force [N, nballs]``."""
+        ``qpos [N, nq]``, ``gripper_force [N]``, ``ball_force [N, nballs]``."""
         nb = len(self.xpos[0]) if self.xpos else len(self.body_names)
+        nq = len(self.qpos[0]) if self.qpos else 0
         return {
             "times": np.asarray(self.times, dtype=float),
             "xpos": np.asarray(self.xpos, dtype=float).reshape(-1, nb, 3),
             "xquat": np.asarray(self.xquat, dtype=float).reshape(-1, nb, 4),
+            "qpos": np.asarray(self.qpos, dtype=float).reshape(len(self.qpos), nq),
             "gripper_force": np.asarray(self.gripper_force, dtype=float),
             "ball_force": np.asarray(self.ball_force, dtype=float),
         }
@@ -320,6 +323,7 @@ class PincherSim:
         t.times.append(float(d.time))
         t.xpos.append(d.xpos.copy())
         t.xquat.append(d.xquat.copy())
+        t.qpos.append(d.qpos.copy())
         t.gripper_force.append(float(d.actuator_force[self._grip]))
         t.ball_force.append(d.sensordata[s.ball_sensor + 1].copy())
 

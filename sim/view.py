@@ -10,6 +10,17 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 
+def scene_camera():
+    """The free camera that frames the arm, the pick spot and both bins (a ``mujoco.MjvCamera``);
+    shared by :func:`render_png` and ``emirl replay --frames``."""
+    import mujoco
+
+    cam = mujoco.MjvCamera()
+    cam.lookat[:] = (0.05, 0.03, 0.05)
+    cam.distance, cam.azimuth, cam.elevation = 0.65, -150.0, -35.0
+    return cam
+
+
 def render_png(path: str, width: int = 960, height: int = 720, ball: bool = True) -> str:
     import mujoco
     import numpy as np
@@ -20,11 +31,8 @@ def render_png(path: str, width: int = 960, height: int = 720, ball: bool = True
 
     sim = PincherSim()
     sim.reset_ball(BallType.SOFT_RED if ball else BallType.HARD_BLACK, np.random.default_rng(0))
-    cam = mujoco.MjvCamera()
-    cam.lookat[:] = (0.05, 0.03, 0.05)
-    cam.distance, cam.azimuth, cam.elevation = 0.65, -150.0, -35.0
     with mujoco.Renderer(sim.model, height, width) as r:
-        r.update_scene(sim.data, cam)
+        r.update_scene(sim.data, scene_camera())
         image.imsave(path, r.render())
     return path
 
