@@ -14,16 +14,6 @@ from irl.domains import sorting as so
 SEEDS = (0, 1, 2)
 
 
-@pytest.fixture(scope="module")
-def human():
-    return so.human_mdp()
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return so.robot_mdp()
-
-
 @pytest.fixture(scope="module", params=SEEDS)
 def learned(request, human):
     demos = so.human_demonstrations(24, seed=request.param, mdp=human)

@@ -12,16 +12,6 @@ from irl.domains import sorting as so
 from irl.domains.sorting import Action, BallPosition, BallType
 
 
-@pytest.fixture(scope="module")
-def human():
-    return so.human_mdp()
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return so.robot_mdp()
-
-
 def dense(mdp):
     return mdp.transition.toarray().reshape(mdp.n_states, mdp.n_actions, mdp.n_states)
 
