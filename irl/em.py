@@ -12,10 +12,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .inference import posterior_from_log_policy
+from .inference import posterior
 from .maxent import maxent_irl, solve_dual
 from .mdp import MDP, check_weights
-from .planning import _rewards, causal_entropy, soft_backward
+from .planning import causal_entropy
 from .trajectory import as_observations
 
 SELECTIONS = ("likelihood", "entropy")
@@ -92,7 +92,7 @@ def hidden_data_em(
 
     if obs.fully_observed:
         res = maxent_irl(mdp, obs, l2=l2, tol=m_step_tol)
-        ll = _log_likelihood(mdp, res.weights[None], obs)
+        ll = posterior(mdp, res.weights[None], obs).log_likelihood.sum(axis=0)
         ent = causal_entropy(mdp, res.weights)
         return EMResult(
             weights=res.weights,
@@ -121,8 +121,7 @@ def hidden_data_em(
     for _ in range(max_iter):
         idx = np.flatnonzero(active)
         Wa = W[idx]
-        log_pi, _ = soft_backward(mdp, _rewards(mdp, Wa))
-        post = posterior_from_log_policy(mdp, log_pi, obs)  # E-step (Eq. 5)
+        post = posterior(mdp, Wa, obs)  # E-step (Eq. 5)
         ll = post.log_likelihood.sum(axis=0)
         W_new, _ = solve_dual(mdp, post.features, post.initial, Wa, l2=l2, tol=m_step_tol)
         for j, r in enumerate(idx):
@@ -134,7 +133,7 @@ def hidden_data_em(
         if not active.any():
             break
 
-    ll = _log_likelihood(mdp, W, obs)
+    ll = posterior(mdp, W, obs).log_likelihood.sum(axis=0)
     entropy = np.array([causal_entropy(mdp, w) for w in W])
     for r in range(restarts):
         history[r].append({"weights": W[r].copy(), "log_likelihood": float(ll[r])})
@@ -153,8 +152,3 @@ def hidden_data_em(
         restart_entropy=entropy,
         restart_iterations=iterations,
     )
-
-
-def _log_likelihood(mdp: MDP, W: np.ndarray, obs) -> np.ndarray:
-    log_pi, _ = soft_backward(mdp, _rewards(mdp, W))
-    return posterior_from_log_policy(mdp, log_pi, obs).log_likelihood.sum(axis=0)

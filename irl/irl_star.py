@@ -28,7 +28,7 @@ from scipy.optimize import minimize
 from .inference import empirical_initial
 from .maxent import IRLResult, masked_mdp, observed_feature_counts
 from .mdp import MDP, check_weights
-from .planning import _rewards, feature_counts, forward_occupancy, hard_backward
+from .planning import _rewards, feature_counts, forward_occupancy, greedy_actions, hard_backward
 from .trajectory import Trajectory, as_observations
 
 
@@ -129,10 +129,9 @@ def irl_star(
     return IRLResult(np.asarray(best.x), bool(best.success), str(best.message), int(best.nit), mu_e)
 
 
-def _greedy(Q: np.ndarray, atol: float = 1e-9) -> np.ndarray:
+def _greedy(Q: np.ndarray) -> np.ndarray:
     """One-hot greedy policy ``[H, A, S]`` from ``Q [H, A, S]`` (ties to the lowest action)."""
-    V = Q.max(axis=1, keepdims=True)
-    best = (Q >= V - atol * np.maximum(1.0, np.abs(V))).argmax(axis=1)  # [H, S]
+    best = greedy_actions(Q)  # [H, S]
     H, A, S = Q.shape
     pi = np.zeros_like(Q)
     pi[np.arange(H)[:, None], best, np.arange(S)[None, :]] = 1.0

@@ -19,7 +19,7 @@ from scipy.optimize import minimize
 
 from .inference import empirical_initial
 from .mdp import MDP, check_weights
-from .planning import _rewards, feature_counts, forward_occupancy, soft_backward
+from .planning import soft_solution
 from .trajectory import Observations, as_observations
 
 
@@ -79,8 +79,7 @@ def observed_feature_counts(mdp: MDP, obs: Observations) -> np.ndarray:
 
 def _dual_and_grad(mdp: MDP, W: np.ndarray, mu: np.ndarray, q0: np.ndarray, l2: float):
     """Batched dual: ``W`` ``[B, K]``, ``mu`` ``[B, K]``, ``q0`` ``[S, B]``."""
-    log_pi, V = soft_backward(mdp, _rewards(mdp, W))
-    mu_model = feature_counts(mdp, forward_occupancy(mdp, np.exp(log_pi), q0))
+    V, mu_model = soft_solution(mdp, W, q0)
     f = float(np.einsum("sb,sb->", q0, V[0]) - np.einsum("bk,bk->", W, mu))
     g = mu_model - mu
     if l2:

@@ -87,14 +87,23 @@ def soft_values(mdp: MDP, weights) -> np.ndarray:
     return soft_backward(mdp, _rewards(mdp, w))[1]
 
 
+def soft_solution(mdp: MDP, weights: np.ndarray, initial: np.ndarray):
+    """Soft values ``V [H+1, S, ...]`` and the soft policy's feature counts from ``initial``.
+
+    ``weights`` ``[K]`` (``initial`` ``[S]``) or a batch ``[B, K]`` (``initial`` ``[S, B]``);
+    the counts are ``[K]`` or ``[B, K]``. Unvalidated: the public functions check first.
+    """
+    log_pi, V = soft_backward(mdp, _rewards(mdp, weights))
+    return V, feature_counts(mdp, forward_occupancy(mdp, np.exp(log_pi), initial))
+
+
 def model_expected_features(mdp: MDP, weights, initial=None) -> np.ndarray:
     """``sum_t E[phi(s_t, a_t)]`` under the soft policy, from ``initial`` (default the MDP's)."""
     w = check_weights(mdp, weights, batch=True)
-    log_pi, _ = soft_backward(mdp, _rewards(mdp, w))
     p0 = mdp.initial if initial is None else initial
     if w.ndim == 2 and np.ndim(p0) == 1:
         p0 = np.repeat(np.asarray(p0)[:, None], w.shape[0], axis=1)
-    return feature_counts(mdp, forward_occupancy(mdp, np.exp(log_pi), p0))
+    return soft_solution(mdp, w, p0)[1]
 
 
 def causal_entropy(mdp: MDP, weights) -> float:
@@ -103,8 +112,7 @@ def causal_entropy(mdp: MDP, weights) -> float:
     Closed form ``p0 . V_0 - w . mu(w)`` (telescoping the soft Bellman equation).
     """
     w = check_weights(mdp, weights)
-    log_pi, V = soft_backward(mdp, _rewards(mdp, w))
-    mu = feature_counts(mdp, forward_occupancy(mdp, np.exp(log_pi), mdp.initial))
+    V, mu = soft_solution(mdp, w, mdp.initial)
     return float(mdp.initial @ V[0] - w @ mu)
 
 
@@ -129,6 +137,12 @@ def q_values(mdp: MDP, weights):
     return Q.transpose(0, 2, 1), V
 
 
+def greedy_actions(Q: np.ndarray, atol: float = 1e-9) -> np.ndarray:
+    """Best action ``[H, S]`` of hard-max ``Q [H, A, S]``; ties within ``atol`` to the lowest."""
+    V = Q.max(axis=1, keepdims=True)
+    return (Q >= V - atol * np.maximum(1.0, np.abs(V))).argmax(axis=1)
+
+
 def optimal_policy(mdp: MDP, weights, atol: float = 1e-9) -> np.ndarray:
     """Deterministic optimal policy ``[H, S]`` (action indices).
 
@@ -136,9 +150,8 @@ def optimal_policy(mdp: MDP, weights, atol: float = 1e-9) -> np.ndarray:
     not distinguish two actions picks the same one every time.
     """
     w = check_weights(mdp, weights)
-    Q, V = hard_backward(mdp, _rewards(mdp, w))
-    best = Q >= V[:-1][:, None, :] - atol * np.maximum(1.0, np.abs(V[:-1]))[:, None, :]
-    return best.argmax(axis=1)
+    Q, _ = hard_backward(mdp, _rewards(mdp, w))
+    return greedy_actions(Q, atol)
 
 
 def policy_value(mdp: MDP, weights, policy) -> np.ndarray:
