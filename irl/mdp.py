@@ -48,18 +48,8 @@ class MDP:
         self._T = self._validate_transition(transition)  # (A*S, S), action-major
         self._TT = self._T.T.tocsr() if sp.issparse(self._T) else self._T.T
 
-        initial = np.asarray(initial, dtype=float)
-        if initial.shape != (n_states,):
-            raise ValueError(f"initial must have shape [S]=({n_states},), got {initial.shape}")
-        if not np.all(np.isfinite(initial)) or np.any(initial < 0):
-            raise ValueError("initial must be finite and non-negative")
-        if abs(initial.sum() - 1.0) > _ROW_TOL:
-            raise ValueError(f"initial must sum to 1, sums to {initial.sum():.12g}")
-
-        if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)):
-            raise ValueError(f"horizon must be an integer, got {horizon!r}")
-        if horizon < 1:
-            raise ValueError(f"horizon must be >= 1, got {horizon}")
+        initial = _check_initial(initial, n_states)
+        horizon = _check_horizon(horizon)
 
         if applicable is None:
             applicable = np.ones((n_states, n_actions), dtype=bool)
@@ -77,7 +67,7 @@ class MDP:
 
         self.features = features
         self.initial = initial
-        self.horizon = int(horizon)
+        self.horizon = horizon
         self.applicable = applicable
         # action-major copies used by the algorithms
         self._F = np.ascontiguousarray(features.transpose(1, 0, 2).reshape(-1, n_features))
@@ -169,17 +159,9 @@ class MDP:
         new = object.__new__(MDP)
         new.__dict__.update(self.__dict__)
         if "horizon" in changes:
-            h = changes["horizon"]
-            if isinstance(h, bool) or not isinstance(h, (int, np.integer)) or h < 1:
-                raise ValueError(f"horizon must be an integer >= 1, got {h!r}")
-            new.horizon = int(h)
+            new.horizon = _check_horizon(changes["horizon"])
         if "initial" in changes:
-            p0 = np.asarray(changes["initial"], dtype=float)
-            if p0.shape != (self.n_states,):
-                raise ValueError(f"initial must have shape ({self.n_states},), got {p0.shape}")
-            if not np.all(np.isfinite(p0)) or np.any(p0 < 0) or abs(p0.sum() - 1) > _ROW_TOL:
-                raise ValueError("initial must be a probability distribution")
-            new.initial = p0
+            new.initial = _check_initial(changes["initial"], self.n_states)
         return new
 
     def __repr__(self) -> str:
@@ -188,6 +170,25 @@ class MDP:
             f"MDP(S={self.n_states}, A={self.n_actions}, K={self.n_features}, "
             f"H={self.horizon}, {kind})"
         )
+
+
+def _check_initial(initial, n_states: int) -> np.ndarray:
+    initial = np.asarray(initial, dtype=float)
+    if initial.shape != (n_states,):
+        raise ValueError(f"initial must have shape [S]=({n_states},), got {initial.shape}")
+    if not np.all(np.isfinite(initial)) or np.any(initial < 0):
+        raise ValueError("initial must be finite and non-negative")
+    if abs(initial.sum() - 1.0) > _ROW_TOL:
+        raise ValueError(f"initial must sum to 1, sums to {initial.sum():.12g}")
+    return initial
+
+
+def _check_horizon(horizon) -> int:
+    if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)):
+        raise ValueError(f"horizon must be an integer, got {horizon!r}")
+    if horizon < 1:
+        raise ValueError(f"horizon must be >= 1, got {horizon}")
+    return int(horizon)
 
 
 def check_weights(mdp: MDP, weights, batch: bool = False) -> np.ndarray:

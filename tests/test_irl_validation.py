@@ -56,6 +56,18 @@ def test_bad_mdp(change, match):
         MDP(*change(*parts()))
 
 
+def test_copies_are_validated_like_the_original():
+    mdp = MDP(*parts(), 2)
+    assert mdp.with_horizon(5).horizon == 5 and mdp.horizon == 2
+    np.testing.assert_allclose(mdp.with_initial([1.0, 0, 0]).initial, [1, 0, 0])
+    with pytest.raises(ValueError, match="horizon must be >= 1"):
+        mdp.with_horizon(0)
+    with pytest.raises(ValueError, match="initial must sum to 1"):
+        mdp.with_initial([0.5, 0, 0])
+    with pytest.raises(ValueError, match="initial must have shape"):
+        mdp.with_initial([1.0])
+
+
 def test_bad_applicable():
     T, F, p0 = parts()
     with pytest.raises(ValueError, match="no applicable action"):
