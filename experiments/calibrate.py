@@ -17,6 +17,8 @@ from pathlib import Path
 import numpy as np
 
 PAPER_DROP = {"hard": 0.11, "soft": 0.17}
+GRASPS = ("hard", "soft")
+GRASP_LABEL = {"hard": "default", "soft": "gentle"}
 DEFAULT_JSON = Path(__file__).resolve().parent / "data" / "calibration.json"
 
 
@@ -53,7 +55,7 @@ def calibrate(trials: int, seed: int = 0, progress: bool = True) -> dict:
     sim = PincherSim(cfg)
     counts: dict[str, dict[str, dict[str, int]]] = {}
     durations: dict[str, list[float]] = {}
-    jobs = [(t, g) for t in BallType for g in ("hard", "soft")]
+    jobs = [(t, g) for t in BallType for g in GRASPS]
     bar = tqdm(total=len(jobs) * trials, disable=not progress, desc="calibrate", leave=False)
     for j, (t, grasp) in enumerate(jobs):
         policy = scripted_policy(gentle={b: grasp == "soft" for b in BallType})
@@ -70,20 +72,21 @@ def calibrate(trials: int, seed: int = 0, progress: bool = True) -> dict:
         counts.setdefault(t.name, {})[grasp] = c
     bar.close()
     n_all = trials * len(BallType)
-    drop = {g: sum(counts[t.name][g]["drop"] for t in BallType) for g in ("hard", "soft")}
+    drop = {g: sum(counts[t.name][g]["drop"] for t in BallType) for g in GRASPS}
+
+    def per_type(value) -> dict:
+        """``{type name: {grasp: value(counts of that type and grasp)}}``."""
+        return {t.name: {g: value(counts[t.name][g]) for g in GRASPS} for t in BallType}
+
     return {
         "drop": {g: drop[g] / n_all for g in drop},
-        "damage": {t.name: {g: counts[t.name][g]["damage"] / trials for g in ("hard", "soft")}
-                   for t in BallType},
+        "damage": per_type(lambda c: c["damage"] / trials),
         "trials": trials,
         "durations": {a: round(float(np.mean(v)), 4) for a, v in sorted(durations.items())},
         "drop_ci95": {g: wilson(drop[g], n_all) for g in drop},
-        "drop_by_type": {t.name: {g: counts[t.name][g]["drop"] / trials for g in ("hard", "soft")}
-                         for t in BallType},
-        "damage_ci95": {t.name: {g: wilson(counts[t.name][g]["damage"], trials)
-                                 for g in ("hard", "soft")} for t in BallType},
-        "sorted": {t.name: {g: counts[t.name][g]["sorted"] / trials for g in ("hard", "soft")}
-                   for t in BallType},
+        "drop_by_type": per_type(lambda c: c["drop"] / trials),
+        "damage_ci95": per_type(lambda c: wilson(c["damage"], trials)),
+        "sorted": per_type(lambda c: c["sorted"] / trials),
         "seed": seed,
         "paper_drop": PAPER_DROP,
         "note": "grasp-and-carry trials in MuJoCo (sim/pincher_sim.py); 'hard'/'soft' = "
@@ -98,16 +101,15 @@ def calibrate(trials: int, seed: int = 0, progress: bool = True) -> dict:
 def format_report(res: dict) -> str:
     lines = [f"trials per ball type and grasp: {res['trials']}",
              f"{'rate':<24}{'grasp':<9}{'measured':>9}  {'95% CI':<17}{'paper':>6}"]
-    for g in ("hard", "soft"):
+    for g in GRASPS:
         lo, hi = res["drop_ci95"][g]
-        name = "default" if g == "hard" else "gentle"
-        lines.append(f"{'drop (all types)':<24}{name:<9}{res['drop'][g]:>9.3f}  "
+        lines.append(f"{'drop (all types)':<24}{GRASP_LABEL[g]:<9}{res['drop'][g]:>9.3f}  "
                      f"[{lo:.3f}, {hi:.3f}]   {PAPER_DROP[g]:>6.2f}")
     for t, per in res["damage"].items():
-        for g in ("hard", "soft"):
+        for g in GRASPS:
             lo, hi = res["damage_ci95"][t][g]
-            name = "default" if g == "hard" else "gentle"
-            lines.append(f"{'damage ' + t:<24}{name:<9}{per[g]:>9.3f}  [{lo:.3f}, {hi:.3f}]")
+            lines.append(f"{'damage ' + t:<24}{GRASP_LABEL[g]:<9}{per[g]:>9.3f}  "
+                         f"[{lo:.3f}, {hi:.3f}]")
     for t, per in res["drop_by_type"].items():
         lines.append(f"{'drop ' + t:<24}default {per['hard']:.3f}   gentle {per['soft']:.3f}")
     lines.append("mean primitive durations (s): " + ", ".join(

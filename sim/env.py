@@ -51,9 +51,9 @@ class SortingEnv(dm_env.Environment):
             "ball_type": np.int64(s.ball_type),
             "holding_ball": np.int64(s.holding_ball),
             "time_bin": np.int64(s.time_bin),
-            "ball_pos": d.xpos[sim._ball_body].copy(),
+            "ball_pos": sim.ball_pos,
             "ball_quat": d.xquat[sim._ball_body].copy(),
-            "tool_pos": d.site_xpos[sim.scene.tool_site].copy(),
+            "tool_pos": sim.tool_pos,
             "gripper_opening": np.float64(d.qpos[sim.scene.finger_qpos].sum()),
         }
 
@@ -75,21 +75,13 @@ class SortingEnv(dm_env.Environment):
         self._steps += 1
         reward = 0.0 if self._reward_fn is None else float(
             self._reward_fn(prev, a, self._state, self.sim))
-        done = (self._state.ball_position == BallPosition.DROPPED or self.sim.released)
-        if done:
-            s = self._state
-            self._state = None
-            timestep = dm_env.termination(reward, self._observation_from(s))
-            return timestep
+        if self._state.ball_position == BallPosition.DROPPED or self.sim.released:
+            obs = self._observation()
+            self._state = None  # the episode is over: the next step resets
+            return dm_env.termination(reward, obs)
         if self._steps >= self._max_steps:
             return dm_env.truncation(reward, self._observation())
         return dm_env.transition(reward, self._observation())
-
-    def _observation_from(self, s: SortingState) -> dict[str, np.ndarray]:
-        self._state = s
-        obs = self._observation()
-        self._state = None
-        return obs
 
     def observation_spec(self):
         return {

@@ -46,8 +46,8 @@ def solve(target: np.ndarray, pitch: float = TOP_DOWN, elbow_up: bool = True) ->
     x, y, z = (float(v) for v in np.asarray(target, dtype=float).reshape(3))
     if not np.all(np.isfinite([x, y, z, pitch])):
         raise ValueError(f"IK target must be finite, got {target!r}, pitch {pitch!r}")
-    pan = float(np.arctan2(y, x)) if np.hypot(x, y) > 1e-12 else 0.0
     r = np.hypot(x, y)
+    pan = float(np.arctan2(y, x)) if r > 1e-12 else 0.0
     # wrist centre in the (r, z) plane, relative to the shoulder axis
     wr = r - L3 * np.sin(pitch)
     wz = z - SHOULDER_Z - L3 * np.cos(pitch)

@@ -39,6 +39,7 @@ import mujoco
 import numpy as np
 
 from irl.domains.sorting import (
+    GRAB_ACTIONS,
     Action,
     BallPosition,
     BallType,
@@ -48,10 +49,6 @@ from irl.domains.sorting import (
 )
 from sim import ik
 from sim.scene import BALL_RADIUS, BALL_SPECS, ROBOT, Scene, build_scene
-
-#: contact impedance of the ball types (must match models/pincher/arena.xml)
-HARD_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
-SOFT_SOLIMP = (0.7, 0.95, 0.002, 0.5, 2.0)
 
 
 @dataclass(frozen=True)
@@ -127,7 +124,8 @@ class PrimitiveResult:
 
 @dataclass
 class Trace:
-    """Decimated recording for the rerun recorder (every ``every``-th physics step)."""
+    """Decimated recording (every ``every``-th physics step) for the rerun recorder and the
+    PNG frames of ``emirl replay``."""
 
     every: int = 10
     times: list = field(default_factory=list)
@@ -170,17 +168,14 @@ class PincherSim:
         m, s = self.model, self.scene
         self._dt = float(m.opt.timestep)
         self._home_key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, f"{ROBOT}/home")
-        self._site = {n: m.site_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, n)].copy()
-                      for n in ("pick",)}
-        body = {n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)
-                for n in ("center", "bin1", "bin2")}
-        self.pick_xy = self._site["pick"][:2]
-        self.center_xy = m.body_pos[body["center"], :2].copy()
-        self.bin_xy = {BallPosition.BIN1: m.body_pos[body["bin1"], :2].copy(),
-                       BallPosition.BIN2: m.body_pos[body["bin2"], :2].copy()}
-        self.bin_yaw = {}
-        for k, b in ((BallPosition.BIN1, "bin1"), (BallPosition.BIN2, "bin2")):
-            q = m.body_quat[body[b]]
+        self.pick_xy = m.site_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "pick"), :2].copy()
+        self.center_xy = m.body_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "center"),
+                                    :2].copy()
+        self.bin_xy, self.bin_yaw = {}, {}
+        for k in (BallPosition.BIN1, BallPosition.BIN2):
+            b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, k.name.lower())
+            self.bin_xy[k] = m.body_pos[b, :2].copy()
+            q = m.body_quat[b]
             self.bin_yaw[k] = 2 * np.arctan2(q[3], q[0])
         self._arm_act = np.arange(4)
         self._grip = s.gripper_actuator
@@ -188,19 +183,22 @@ class PincherSim:
         self._ball_v = int(s.ball_dof[0])
         self._ball_body = int(s.ball_body[0])
         self._ball_geom = int(s.ball_geom[0])
-        self._peak_adr = int(s.ball_sensor[0]) + 1
-        self._left_adr = self._peak_adr + 3  # ball0_left found
-        self._right_adr = self._left_adr + 4
-        cfg = self.config
-        self.q_home = ik.solve([*self.pick_xy, cfg.z_carry])
+        self._peak_adr = int(s.ball_sensor[0]) + 1  # the normal force after "found"
+        self._left_adr, self._right_adr = (int(a) for a in s.pad_sensor[0])  # "found"
+        self.q_home = self._above(self.pick_xy, self.config.z_carry)
         self._open = float(m.actuator_ctrlrange[self._grip, 1])
         self._closed = float(m.actuator_ctrlrange[self._grip, 0])
-        self.trace: Trace | None = None
+        self._new_ball(None, None)
+
+    def _new_ball(self, params: BallParams | None, trace: Trace | None) -> None:
+        """Per-ball bookkeeping: commands at home, no force seen, nothing dropped or released."""
+        self.params = params
+        self.trace = trace
         self._tick = -1
-        self.params: BallParams | None = None
-        self._last_duration = 0.0
         self._q_cmd = self.q_home.copy()
         self._g_cmd = self._open
+        self._last_duration = 0.0
+        self._held_expected = False
         self.peak_force = 0.0
         self.drop_impact_force = 0.0
         self.dropped = False
@@ -229,10 +227,9 @@ class PincherSim:
         m, d = self.model, self.data
         mujoco.mj_resetDataKeyframe(m, d, self._home_key)
         g, b = self._ball_geom, self._ball_body
-        _, material, dclass = BALL_SPECS[params.ball_type]
+        material = BALL_SPECS[params.ball_type][1]
         m.geom_matid[g] = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_MATERIAL, material)
-        m.geom_solimp[g] = SOFT_SOLIMP if params.ball_type.soft else (
-            HARD_SOLIMP)
+        m.geom_solimp[g] = self.scene.ball_solimp[params.ball_type]
         m.geom_friction[g, 0] = params.friction
         m.body_mass[b] = params.mass
         m.body_inertia[b] = 0.4 * params.mass * BALL_RADIUS**2
@@ -240,25 +237,15 @@ class PincherSim:
         mujoco.mj_resetDataKeyframe(m, d, self._home_key)
         d.qpos[self._ball_q:self._ball_q + 3] = (*params.place, BALL_RADIUS)
         d.qpos[self._ball_q + 3:self._ball_q + 7] = (1, 0, 0, 0)
-        self.params = params
-        self._q_cmd = self.q_home.copy()
-        self._g_cmd = self._open
         d.qpos[self.scene.arm_qpos] = self.q_home + params.servo_offset
         d.ctrl[self._arm_act] = self.q_home + params.servo_offset
         d.ctrl[self._grip] = self._open
         m.actuator_forcerange[self._grip] = (-self.config.force_default, self.config.force_default)
         mujoco.mj_forward(m, d)
-        self.trace = trace
-        self._tick = -1
+        self._new_ball(params, trace)
         if trace is not None and not trace.body_names:
             trace.body_names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, i) or "world"
                                 for i in range(m.nbody)]
-        self.peak_force = 0.0
-        self.drop_impact_force = 0.0
-        self.dropped = False
-        self.released = False
-        self._last_duration = 0.0
-        self._held_expected = False
         self._event(f"reset {params.ball_type.name} mass={params.mass * 1e3:.1f}g "
                     f"mu={params.friction:.2f}")
         return self.state()
@@ -278,14 +265,15 @@ class PincherSim:
         return bool(sd[self._left_adr] > 0 and sd[self._right_adr] > 0)
 
     def in_bin(self, xyz: np.ndarray | None = None) -> BallPosition | None:
-        """The bin whose footprint contains ``xyz`` (default: the ball), below rim + 3 cm."""
+        """The bin whose inner 70 x 70 mm footprint contains ``xyz`` (default: the ball), from
+        1 cm below the table up to 11 cm (above the carry height, so a held ball counts)."""
         p = self.ball_pos if xyz is None else np.asarray(xyz)
         for k, c in self.bin_xy.items():
             a = -self.bin_yaw[k]
             dx, dy = p[0] - c[0], p[1] - c[1]
             lx = np.cos(a) * dx - np.sin(a) * dy
             ly = np.sin(a) * dx + np.cos(a) * dy
-            if abs(lx) < 0.035 and abs(ly) < 0.035 and -0.01 < p[2] < 0.06 + 0.05:
+            if abs(lx) < 0.035 and abs(ly) < 0.035 and -0.01 < p[2] < 0.11:
                 return k
         return None
 
@@ -318,7 +306,11 @@ class PincherSim:
         if self.trace is not None:
             self.trace.events.append((float(self.data.time), text))
 
-    def _record(self) -> None:
+    def _sample(self) -> None:
+        """Count one physics step; record every ``trace.every``-th (tracing on only)."""
+        self._tick += 1
+        if self._tick % self.trace.every:
+            return
         t, d, s = self.trace, self.data, self.scene
         t.times.append(float(d.time))
         t.xpos.append(d.xpos.copy())
@@ -330,7 +322,8 @@ class PincherSim:
     def _run(self, q_to: np.ndarray, g_to: float, duration: float,
              gripper_profile: str = "min_jerk") -> float:
         """Move the arm command to ``q_to`` and the gripper command to ``g_to`` in
-        ``duration`` s (min-jerk), stepping the physics; returns the elapsed time."""
+        ``duration`` s (min-jerk; ``gripper_profile="linear"`` ramps the gripper linearly),
+        stepping the physics; returns the elapsed time."""
         n = max(1, int(round(duration / self._dt)))
         s = _min_jerk(n)[:, None]
         q_from = self._q_cmd
@@ -344,8 +337,7 @@ class PincherSim:
         pa, la, ra = self._peak_adr, self._left_adr, self._right_adr
         peak = self.peak_force
         impact = self.drop_impact_force
-        trace = self.trace
-        every = trace.every if trace is not None else 0
+        tracing = self.trace is not None
         watch = self._held_expected
         falling = self.dropped
         lost = 0
@@ -368,10 +360,8 @@ class PincherSim:
                     self._event("drop")
             else:
                 lost = 0
-            if every:
-                self._tick += 1
-                if self._tick % every == 0:
-                    self._record()
+            if tracing:
+                self._sample()
         self.peak_force = float(peak)
         self.drop_impact_force = float(impact)
         self._q_cmd = np.asarray(q_to, dtype=float).copy()
@@ -385,16 +375,14 @@ class PincherSim:
         sd = d.sensordata
         quiet = 0
         peak = self.drop_impact_force if self.dropped else self.peak_force
-        every = self.trace.every if self.trace is not None else 0
+        tracing = self.trace is not None
         for i in range(int(cfg.settle_max / self._dt)):
             mujoco.mj_step(m, d)
             f = sd[pa]
             if f > peak:
                 peak = f
-            if every:
-                self._tick += 1
-                if self._tick % every == 0:
-                    self._record()
+            if tracing:
+                self._sample()
             if i % 5 == 0:
                 v = d.qvel[vadr:vadr + 3]
                 if v @ v < 1e-6 or d.xpos[self._ball_body, 2] < -0.5:
@@ -429,8 +417,7 @@ class PincherSim:
         self._event(f"state {before.ball_position.name} held={before.holding_ball} "
                     f"bin={before.time_bin} -> {action.name}")
         t = 0.0
-        xy = self.ball_pos[:2]
-        if action in (Action.GRAB_HARD, Action.GRAB_SOFT):
+        if action in GRAB_ACTIONS:
             force = cfg.force_gentle if action == Action.GRAB_SOFT else cfg.force_default
             force *= self.params.force_scale
             self.model.actuator_forcerange[self._grip] = (-force, force)
@@ -453,8 +440,8 @@ class PincherSim:
             t += self._run(self._q_cmd, self._open, cfg.t_after_open)
         else:  # RELEASE_SOFT
             q_hi = self._q_cmd.copy()
-            q_lo = self._above(xy if self.in_bin(self.tool_pos) else self.tool_pos[:2],
-                               cfg.z_place)
+            tool = self.tool_pos
+            q_lo = self._above(self.ball_pos[:2] if self.in_bin(tool) else tool[:2], cfg.z_place)
             t += self._run(q_lo, self._closed, cfg.t_descend + 0.1)
             self._held_expected = False
             self.released = True

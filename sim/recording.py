@@ -62,15 +62,15 @@ def _unique_parts(names: Sequence[str | None], prefix: str) -> list[str]:
     return out
 
 
-def _check_root(root: str) -> str:
-    if not isinstance(root, str) or not root.strip("/"):
-        raise ValueError(f"root must be a non-empty entity path, got {root!r}")
-    return root.strip("/")
+def _check_path(path, what: str) -> str:
+    if not isinstance(path, str) or not path.strip("/"):
+        raise ValueError(f"{what} must be a non-empty entity path string, got {path!r}")
+    return path.strip("/")
 
 
 def body_paths(model: mujoco.MjModel, root: str = "world") -> list[str]:
     """Entity path of every body, index-aligned with the model's bodies."""
-    root = _check_root(root)
+    root = _check_path(root, "root")
     names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, i) for i in range(model.nbody)]
     return [f"{root}/{p}" for p in _unique_parts(names, "body")]
 
@@ -198,7 +198,7 @@ def log_model(
     """
     if not isinstance(model, mujoco.MjModel):
         raise ValueError(f"model must be a mujoco.MjModel, got {type(model).__name__}")
-    root = _check_root(root)
+    root = _check_path(root, "root")
     bodies = body_paths(model, root)
     gpaths = geom_paths(model, root)
     groups = None if geom_groups is None else {int(v) for v in geom_groups}
@@ -235,12 +235,6 @@ def _check_times(times, name: str, *, strict_increasing: bool) -> np.ndarray:
     if strict_increasing and t.size > 1 and not np.all(np.diff(t) > 0):
         raise ValueError(f"{name} must be strictly increasing")
     return t
-
-
-def _check_path(path, what: str) -> str:
-    if not isinstance(path, str) or not path.strip("/"):
-        raise ValueError(f"{what} must be a non-empty entity path string, got {path!r}")
-    return path.strip("/")
 
 
 def _check_poses(model, n: int, xpos, xquat) -> tuple[np.ndarray, np.ndarray]:
@@ -364,7 +358,7 @@ def write_recording(
     scalar_items = _check_scalars({} if scalars is None else scalars, t)
     text_groups = _check_texts(texts)
     event_ts, event_labels = _check_events(events)
-    bodies = body_paths(model, root)
+    root = _check_path(root, "root")
     if geom_groups is not None:
         try:
             geom_groups = tuple(int(g) for g in geom_groups)
@@ -376,7 +370,7 @@ def write_recording(
     rec = rr.RecordingStream(app_id, recording_id=recording_id)
     rec.save(out)
     try:
-        log_model(rec, model, root=root, geom_groups=geom_groups)
+        bodies = log_model(rec, model, root=root, geom_groups=geom_groups)
         index = [rr.TimeColumn(TIMELINE, duration=t)]
         quat_xyzw = _xyzw(quat).astype(np.float32)
         pos32 = pos.astype(np.float32)

@@ -38,13 +38,6 @@ class BallOutcome:
     durations: list[float] = field(default_factory=list)  # s, one per action
     states: list[SortingState] = field(default_factory=list)  # before each action, + last
 
-    @property
-    def gentle(self) -> bool:
-        """True if every grab/release of this ball was gentle."""
-        return all(a.gentle for a in self.actions
-                   if a in (Action.GRAB_HARD, Action.GRAB_SOFT, Action.RELEASE_HARD,
-                            Action.RELEASE_SOFT))
-
 
 def run_ball(sim: PincherSim, ball_type: BallType, policy: Policy,
              rng: np.random.Generator, max_steps: int = 12,
@@ -55,8 +48,9 @@ def run_ball(sim: PincherSim, ball_type: BallType, policy: Policy,
     holding_ball, time bin of the previous primitive). A policy that returns an action
     that is not applicable raises ValueError (see :func:`irl.domains.sorting.applicable_actions`).
     """
-    state = sim.reset_ball(BallType(ball_type), rng, trace=trace)
-    out = BallOutcome(BallType(ball_type), None, False, False, 0.0)
+    ball_type = BallType(ball_type)
+    state = sim.reset_ball(ball_type, rng, trace=trace)
+    out = BallOutcome(ball_type, None, False, False, 0.0)
     for _ in range(max_steps):
         out.states.append(state)
         if state.ball_position == BallPosition.DROPPED or sim.released:
@@ -71,9 +65,8 @@ def run_ball(sim: PincherSim, ball_type: BallType, policy: Policy,
     out.dropped = bool(sim.dropped)
     out.damaged = sim.damaged
     out.peak_force = float(sim.peak_force)
-    if sim.released or sim.dropped:
-        b = sim.in_bin()
-        out.sorted_bin = b if (b is not None and not sim.holding()) else None
+    if (sim.released or sim.dropped) and not sim.holding():
+        out.sorted_bin = sim.in_bin()
     return out
 
 

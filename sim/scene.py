@@ -15,6 +15,7 @@ import numpy as np
 from dm_control import mjcf
 
 from irl.domains.sorting import BallType
+from sim.ik import JOINT_NAMES
 
 MODEL_DIR = Path(__file__).resolve().parent.parent / "models" / "pincher"
 PINCHER_XML = MODEL_DIR / "pincher.xml"
@@ -23,8 +24,8 @@ SCENE_XML = MODEL_DIR / "scene.xml"
 ROBOT = "phantomx_pincher"
 BALL_RADIUS = 0.010
 
-#: nominal mass (kg) and material of each ball type (20 mm: clay ~1.8 g/cm^3 -> 7.5 g;
-#: solid plastic ball ~5 g)
+#: nominal mass (kg), material and default class (arena.xml) of each ball type (20 mm: clay
+#: ~1.8 g/cm^3 -> 7.5 g; solid plastic ball ~5 g)
 BALL_SPECS: dict[BallType, tuple[float, str, str]] = {
     BallType.HARD_BLACK: (0.005, "black", "ball_hard"),
     BallType.SOFT_RED: (0.0075, "red", "ball_soft"),
@@ -49,7 +50,7 @@ def build_mjcf(ball_types: list[BallType] | tuple[BallType, ...] = (BallType.HAR
     pads = [robot.find("geom", "pad_left"), robot.find("geom", "pad_right")]
     if parking is None:
         k = np.arange(len(types))
-        parking = np.stack([0.24 + 0.0 * k, -0.25 + 0.03 * (k % 17),
+        parking = np.stack([np.full(len(types), 0.24), -0.25 + 0.03 * (k % 17),
                             BALL_RADIUS + 0.03 * (k // 17)], 1)
     parking = np.asarray(parking, dtype=float).reshape(len(types), 3)
     for k, t in enumerate(types):
@@ -79,16 +80,13 @@ class Scene:
     ball_qpos: np.ndarray  # [n] qpos address of each free joint
     ball_dof: np.ndarray  # [n] dof address
     ball_sensor: np.ndarray  # [n] sensordata address of the peak-force sensor (found)
+    pad_sensor: np.ndarray  # [n, 2] sensordata address of the left / right pad sensor (found)
+    #: contact impedance of each ball type, from its default class in arena.xml
+    ball_solimp: dict[BallType, np.ndarray]
     arm_qpos: np.ndarray  # [4] qpos of pan, shoulder, elbow, wrist
     finger_qpos: np.ndarray  # [2]
     tool_site: int
     gripper_actuator: int
-    gripper_sensor: int
-    pad_geoms: np.ndarray  # [2]
-
-    @property
-    def n_balls(self) -> int:
-        return len(self.ball_types)
 
 
 def build_scene(ball_types: list[BallType] | tuple[BallType, ...] = (BallType.HARD_BLACK,),
@@ -108,6 +106,10 @@ def build_scene(ball_types: list[BallType] | tuple[BallType, ...] = (BallType.HA
                   mujoco.mjtObj.mjOBJ_SENSOR)
     n = len(types)
     joints = [mid(J, f"ball{k}") for k in range(n)]
+
+    def sensor(name):
+        return int(model.sensor_adr[mid(S, name)])
+
     return Scene(
         model=model,
         ball_types=types,
@@ -115,14 +117,15 @@ def build_scene(ball_types: list[BallType] | tuple[BallType, ...] = (BallType.HA
         ball_geom=np.array([mid(G, f"ball{k}") for k in range(n)], dtype=int),
         ball_qpos=np.array([model.jnt_qposadr[j] for j in joints], dtype=int),
         ball_dof=np.array([model.jnt_dofadr[j] for j in joints], dtype=int),
-        ball_sensor=np.array([model.sensor_adr[mid(S, f"ball{k}_peak")] for k in range(n)],
-                             dtype=int),
-        arm_qpos=np.array([model.jnt_qposadr[mid(J, f"{ROBOT}/{j}")]
-                           for j in ("pan", "shoulder", "elbow", "wrist")], dtype=int),
+        ball_sensor=np.array([sensor(f"ball{k}_peak") for k in range(n)], dtype=int),
+        pad_sensor=np.array([[sensor(f"ball{k}_{side}") for side in ("left", "right")]
+                             for k in range(n)], dtype=int).reshape(n, 2),
+        ball_solimp={t: np.asarray(root.find("default", dclass).geom.solimp, dtype=float)
+                     for t, (_, _, dclass) in BALL_SPECS.items()},
+        arm_qpos=np.array([model.jnt_qposadr[mid(J, f"{ROBOT}/{j}")] for j in JOINT_NAMES],
+                          dtype=int),
         finger_qpos=np.array([model.jnt_qposadr[mid(J, f"{ROBOT}/finger_{s}")]
                               for s in ("left", "right")], dtype=int),
         tool_site=mid(mujoco.mjtObj.mjOBJ_SITE, f"{ROBOT}/tool"),
         gripper_actuator=mid(mujoco.mjtObj.mjOBJ_ACTUATOR, f"{ROBOT}/gripper"),
-        gripper_sensor=int(model.sensor_adr[mid(S, "gripper_force")]),
-        pad_geoms=np.array([mid(G, f"{ROBOT}/pad_{s}") for s in ("left", "right")], dtype=int),
     )

@@ -21,7 +21,9 @@ def scene_camera():
     return cam
 
 
-def render_png(path: str, width: int = 960, height: int = 720, ball: bool = True) -> str:
+def render_png(path: str, width: int = 960, height: int = 720) -> str:
+    """Render the scene (arm at home, a red clay ball on the pick spot) to a PNG at ``path``
+    with :func:`scene_camera`; returns ``path``."""
     import mujoco
     import numpy as np
     from matplotlib import image
@@ -30,7 +32,7 @@ def render_png(path: str, width: int = 960, height: int = 720, ball: bool = True
     from sim.pincher_sim import PincherSim
 
     sim = PincherSim()
-    sim.reset_ball(BallType.SOFT_RED if ball else BallType.HARD_BLACK, np.random.default_rng(0))
+    sim.reset_ball(BallType.SOFT_RED, np.random.default_rng(0))
     with mujoco.Renderer(sim.model, height, width) as r:
         r.update_scene(sim.data, scene_camera())
         image.imsave(path, r.render())
