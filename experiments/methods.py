@@ -48,6 +48,13 @@ def _complete(trajectories) -> bool:
     return all(t.fully_observed for t in trajectories)
 
 
+def applicable_methods(demonstrations) -> tuple[str, ...]:
+    """:data:`METHODS`, less the control when something in ``demonstrations`` is hidden."""
+    if _complete(demonstrations):
+        return METHODS
+    return tuple(m for m in METHODS if m != "control")
+
+
 def learn(
     demonstrations,
     seed: int = 0,
@@ -61,7 +68,7 @@ def learn(
 
     Complete demonstrations are hidden with :func:`hide_grasp` for all but the control;
     the control needs complete ones (ValueError otherwise). ``seed`` seeds EM's restarts
-    and IRL*'s start.
+    and IRL*'s starting points.
     """
     mdp = human_mdp() if mdp is None else mdp
     demonstrations = list(demonstrations)
@@ -75,27 +82,23 @@ def learn(
     visible = grasp_visibility(mdp)
     out: dict[str, Learned] = {}
     for m in methods:
-        if m == "maxent":
-            r = maxent_irl(mdp, hidden, visible=visible, l2=l2)
-            out[m] = Learned(m, r.weights, {"success": r.success, "iterations": r.n_iterations})
-        elif m == "irl_star":
-            r = irl_star(mdp, hidden, visible=visible, seed=seed)
-            out[m] = Learned(m, r.weights, {"success": r.success, "iterations": r.n_iterations})
-        elif m == "em":
+        if m == "em":
             r = hidden_data_em(mdp, hidden, restarts=restarts, seed=seed, l2=l2)
-            out[m] = Learned(
-                m,
-                r.weights,
-                {
-                    "iterations": r.iterations,
-                    "converged": r.converged,
-                    "log_likelihood": r.log_likelihood,
-                    "restart": r.restart,
-                },
-            )
+            info = {
+                "iterations": r.iterations,
+                "converged": r.converged,
+                "log_likelihood": r.log_likelihood,
+                "restart": r.restart,
+            }
         else:
-            r = maxent_irl(mdp, demonstrations, l2=l2)
-            out[m] = Learned(m, r.weights, {"success": r.success, "iterations": r.n_iterations})
+            if m == "maxent":
+                r = maxent_irl(mdp, hidden, visible=visible, l2=l2)
+            elif m == "irl_star":
+                r = irl_star(mdp, hidden, visible=visible, seed=seed)
+            else:  # control
+                r = maxent_irl(mdp, demonstrations, l2=l2)
+            info = {"success": r.success, "iterations": r.n_iterations}
+        out[m] = Learned(m, r.weights, info)
     return out
 
 
@@ -106,6 +109,5 @@ def learn_rewards(demonstrations, seed: int = 0, **kwargs) -> dict[str, np.ndarr
     skipped unless ``methods`` names it.
     """
     demonstrations = list(demonstrations)
-    if "methods" not in kwargs and not _complete(demonstrations):
-        kwargs["methods"] = tuple(m for m in METHODS if m != "control")
+    kwargs.setdefault("methods", applicable_methods(demonstrations))
     return {m: r.weights for m, r in learn(demonstrations, seed, **kwargs).items()}

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from experiments.methods import DEFAULT_L2, LABELS, METHODS, learn
+from experiments.methods import DEFAULT_L2, LABELS, METHODS, applicable_methods, learn
 from irl import ile
 from irl.domains import demonstrations as demo_io
 from irl.domains.sorting import (
@@ -199,7 +199,6 @@ def run(args) -> int:
     else:
         drop_hard, drop_soft = args.drop_hard, args.drop_soft
     robot = robot_mdp(drop_hard, drop_soft)
-    opts = {"mdp": human, "l2": args.l2, "restarts": args.restarts}
 
     if args.demos:
         demos = demo_io.load(args.demos, mdp=human)
@@ -207,11 +206,12 @@ def run(args) -> int:
     else:
         demos = human_demonstrations(args.balls, seed=args.seed, mdp=human)
         source = f"synthetic human, {args.balls} balls, seed {args.seed}"
-    methods = METHODS if all(d.fully_observed for d in demos) else METHODS[:3]
+    methods = applicable_methods(demos)
     if args.save_demos:
         demo_io.save(args.save_demos, demos, comment=source)
 
-    learned = learn(demos, args.seed, methods=methods, **opts)
+    opts = {"mdp": human, "methods": methods, "l2": args.l2, "restarts": args.restarts}
+    learned = learn(demos, args.seed, **opts)
     weights = {m: r.weights for m, r in learned.items()}
     policies = {m: policy_summary(robot, w) for m, w in weights.items()}
 
@@ -226,8 +226,11 @@ def run(args) -> int:
         counts = {m: {"sorted": 0, "handling": 0, "pattern_ok": 0} for m in methods}
         seeds = range(args.seed, args.seed + args.seeds)
         for s in tqdm(seeds, desc="ILE seeds", leave=False, disable=None):
-            d = human_demonstrations(args.balls, seed=s, mdp=human)
-            for m, r in learn(d, s, methods=methods, **opts).items():
+            if s == args.seed:  # the demonstration of Tables 2-3, already learned from
+                runs = learned
+            else:
+                runs = learn(human_demonstrations(args.balls, seed=s, mdp=human), s, **opts)
+            for m, r in runs.items():
                 values[m].append(ile(human, TRUE_WEIGHTS, r.weights))
                 summary = policy_summary(robot, r.weights)
                 counts[m]["sorted"] += sorted_ok(summary)

@@ -28,8 +28,9 @@ from 79.6 to 2.9. EM's and MaxEnt's ILE does not reach exactly 0 at 50 trajector
 23 of 100 runs the demonstrations hold more penalty steps than slips alone explain (one
 early slip into (4,2) counts 4 steps), MaxEnt's soft model explains them with a positive
 penalty weight, and the learned policy walks into (4,2) from (4,1) or (3,2) when the goal
-is out of reach before the horizon (ILE 13.25 each). IRL*, which matches actions rather
-than counts, is hit less (9 runs).
+is out of reach before the horizon (ILE 13.25 each). IRL*, which scores the observed actions
+by their regret under the learned reward besides matching the counts, ends above 0 in fewer
+runs (9).
 """
 
 from __future__ import annotations
@@ -139,9 +140,7 @@ def run_one(
     paths_ss, occl_ss, algo_ss = np.random.SeedSequence([seed, index]).spawn(3)
     pi = uav.expert_policy(mdp, expert)
     n_max = max(counts)
-    states, actions = uav.sample_paths(
-        uav.transition_matrix(), pi, n_max, np.random.default_rng(paths_ss)
-    )
+    states, actions = uav.sample_paths(mdp, pi, n_max, np.random.default_rng(paths_ss))
     occl_rng = np.random.default_rng(occl_ss)
     algo_seeds = algo_ss.generate_state(len(PANELS) * len(counts))
     out: dict[str, dict[str, np.ndarray]] = {}

@@ -12,12 +12,7 @@ from irl.domains.sorting import Action, BallPosition
 
 
 @pytest.fixture(scope="module")
-def human():
-    return so.human_mdp()
-
-
-@pytest.fixture(scope="module")
-def demos(human):
+def demos(human):  # ``human``: the MDP fixture of conftest.py
     return so.human_demonstrations(24, seed=5, mdp=human)
 
 

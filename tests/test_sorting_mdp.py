@@ -46,6 +46,14 @@ def test_encode_rejects_out_of_range(args):
         so.encode(*args)
 
 
+@pytest.mark.parametrize(
+    "args", [("table", 1, False, 0), (0, 1.5, False, 0), (True, 1, False, 0), (0, 1, False, None)]
+)
+def test_encode_rejects_non_integers(args):
+    with pytest.raises(ValueError, match="must be an integer"):
+        so.encode(*args)
+
+
 def test_decode_rejects_bad_index():
     with pytest.raises(ValueError):
         so.decode(so.N_STATES)
@@ -178,7 +186,6 @@ def test_optimal_episode_fits_the_horizon(human):
     """table -> grab -> center -> bin -> release in H = 4 under the true reward."""
     pi = optimal_policy(human, so.TRUE_WEIGHTS)
     for bt in BallType:
-        s = so.encode(BallPosition.TABLE, bt, False, 0)
         acts = []
         pos, hold = BallPosition.TABLE, False
         for t in range(4):
@@ -188,7 +195,6 @@ def test_optimal_episode_fits_the_horizon(human):
         assert so.is_terminal(pos, hold) and pos in (BallPosition.BIN1, BallPosition.BIN2)
         assert acts[0] == (Action.GRAB_SOFT if bt.soft else Action.GRAB_HARD)
         assert acts[2] == (Action.MOVE_BIN1 if bt in (1, 2) else Action.MOVE_BIN2)
-        del s
 
 
 def test_time_bin_makes_the_grasp_inferable():

@@ -21,6 +21,8 @@ def test_grid_layout():
         uav.state_index(2, 2)
     with pytest.raises(ValueError, match="not a sector"):
         uav.state_index(5, 1)
+    with pytest.raises(ValueError, match="not a sector"):
+        uav.state_index(1.5, 1)  # no silent truncation to (1, 1)
 
 
 def test_transition_rows_are_distributions():
@@ -112,6 +114,14 @@ def test_window_is_3x3_around_observer(center):
     expect = {s for s, (x, y) in enumerate(uav.SECTORS) if abs(x - cx) <= 1 and abs(y - cy) <= 1}
     assert visible == expect and center in visible
     assert 3 <= len(visible) <= 8
+
+
+def test_bad_observer_and_policy_are_value_errors():
+    with pytest.raises(ValueError, match="observer"):
+        uav.window_hidden(1.5)
+    mdp = uav.make_mdp()
+    with pytest.raises(ValueError, match="policy"):
+        uav.sample_paths(mdp, np.zeros((mdp.horizon, 11)), 3, np.random.default_rng(0))
 
 
 def test_random_occlusion_changes_between_trajectories():

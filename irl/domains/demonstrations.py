@@ -48,6 +48,7 @@ import csv
 import io
 import itertools
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse
@@ -73,8 +74,6 @@ _POSITION_BY_NAME = {v: k for k, v in _POSITION_NAMES.items()}
 _ACTION_NAMES = {a: a.name.lower() for a in Action}
 _ACTION_BY_NAME = {v: k for k, v in _ACTION_NAMES.items()}
 _ACTION_ALIASES = {"grab": GRAB_ACTIONS, "release": RELEASE_ACTIONS}
-_GRAB = frozenset(int(a) for a in GRAB_ACTIONS)
-_RELEASE = frozenset(int(a) for a in RELEASE_ACTIONS)
 
 
 # ----------------------------------------------------------------------------- writing
@@ -111,10 +110,9 @@ def _action_field(entry) -> str:
         return "?"
     if isinstance(entry, int):
         return _ACTION_NAMES[Action(entry)]
-    if entry == _GRAB:
-        return "grab"
-    if entry == _RELEASE:
-        return "release"
+    for alias, group in _ACTION_ALIASES.items():
+        if entry == group:
+            return alias
     return "|".join(_ACTION_NAMES[Action(a)] for a in sorted(entry))
 
 
@@ -146,17 +144,12 @@ def save(path, trajectories, comment: str | None = None) -> None:
 
 
 # ----------------------------------------------------------------------------- reading
-class _Row:
-    __slots__ = ("line", "episode", "step", "state", "action")
-
-    def __init__(self, line, episode, step, state, action):
-        self.line, self.episode, self.step, self.state, self.action = (
-            line,
-            episode,
-            step,
-            state,
-            action,
-        )
+class _Row(NamedTuple):
+    line: int
+    episode: int
+    step: int
+    state: object  # int, frozenset or None
+    action: object  # int, frozenset, None, or "" on an episode's last row
 
 
 def _parse_int(text: str, low: int, high: int | None):
@@ -247,7 +240,7 @@ def loads(text: str, source: str = "<string>", mdp=None) -> list[Trajectory]:
         fail(len(lines) or 1, None, "no header line (expected " + ",".join(COLUMNS) + ")")
     header_line, header_text = content[0]
     header = [h.strip() for h in next(csv.reader([header_text]))]
-    if sorted(header) != sorted(COLUMNS) or len(header) != len(COLUMNS):
+    if sorted(header) != sorted(COLUMNS):
         missing = sorted(set(COLUMNS) - set(header))
         extra = sorted(set(header) - set(COLUMNS))
         fail(
@@ -263,14 +256,8 @@ def loads(text: str, source: str = "<string>", mdp=None) -> list[Trajectory]:
         if len(values) != len(header):
             fail(line_no, None, f"expected {len(header)} fields, got {len(values)}")
         fields = dict(zip(header, values, strict=True))
-        try:
-            episode = _parse_int(fields["episode"].strip(), 0, None)
-        except ValueError as exc:
-            fail(line_no, "episode", str(exc))
-        try:
-            step = _parse_int(fields["step"].strip(), 0, None)
-        except ValueError as exc:
-            fail(line_no, "step", str(exc))
+        episode = _parse_counter(fields, "episode", line_no, fail)
+        step = _parse_counter(fields, "step", line_no, fail)
         try:
             state = _parse_state(fields)
         except _FieldError as exc:
@@ -310,6 +297,13 @@ def loads(text: str, source: str = "<string>", mdp=None) -> list[Trajectory]:
     if mdp is not None:
         _check_against(mdp, episodes, fail)
     return trajectories
+
+
+def _parse_counter(fields: dict[str, str], name: str, line: int, fail) -> int:
+    try:
+        return _parse_int(fields[name].strip(), 0, None)
+    except ValueError as exc:
+        fail(line, name, str(exc))
 
 
 def _close_episode(episode: list[_Row], fail) -> None:

@@ -6,9 +6,9 @@ language.
 
 State factors
 -------------
-``ball_position`` (:class:`BallPosition`), ``ball_type`` (:class:`BallType`),
-``holding_ball`` (bool) and ``time_for_prev_action`` (a :func:`time_bin`
-index in ``0..N_TIME_BINS-1``).
+The fields of :class:`SortingState`: ``ball_position`` (:class:`BallPosition`),
+``ball_type`` (:class:`BallType`), ``holding_ball`` (bool) and ``time_bin``, the paper's
+``time_for_prev_action`` as a :func:`time_bin` index in ``0..N_TIME_BINS-1``.
 
 Time bins
 ---------
@@ -152,17 +152,23 @@ class SortingState(NamedTuple):
     time_bin: int
 
 
-def _check_range(name: str, value, low: int, high: int) -> np.ndarray:
+def _check_range(name: str, value, low: int, high: int, allow_bool: bool = False) -> np.ndarray:
+    """``value`` as an int array in ``[low, high]``; integral floats pass, bools only if allowed."""
     arr = np.asarray(value)
-    if arr.dtype == bool and name != "holding":
+    if arr.dtype == bool:
+        integral = allow_bool
+    else:
+        integral = np.issubdtype(arr.dtype, np.integer) or (
+            np.issubdtype(arr.dtype, np.floating)
+            and np.all(np.isfinite(arr))
+            and np.all(np.mod(arr, 1) == 0)
+        )
+    if not integral:
         raise ValueError(f"{name} must be an integer, got {value!r}")
-    if not np.issubdtype(arr.dtype, np.integer) and arr.dtype != bool:
-        if not np.all(np.equal(np.mod(arr, 1), 0)):
-            raise ValueError(f"{name} must be an integer, got {value!r}")
-        arr = arr.astype(int)
+    arr = arr.astype(int)
     if np.any(arr < low) or np.any(arr > high):
         raise ValueError(f"{name} must lie in [{low}, {high}], got {value!r}")
-    return arr.astype(int)
+    return arr
 
 
 def encode(position, ball_type, holding, time_bin) -> int | np.ndarray:
@@ -172,7 +178,7 @@ def encode(position, ball_type, holding, time_bin) -> int | np.ndarray:
     """
     pos = _check_range("position", position, 0, N_POSITIONS - 1)
     typ = _check_range("ball_type", ball_type, 1, N_TYPES)
-    hold = _check_range("holding", holding, 0, 1)
+    hold = _check_range("holding", holding, 0, 1, allow_bool=True)
     tb = _check_range("time_bin", time_bin, 0, N_TIME_BINS - 1)
     idx = ((pos * N_TYPES + (typ - 1)) * 2 + hold) * N_TIME_BINS + tb
     return int(idx) if idx.ndim == 0 else idx
@@ -506,20 +512,19 @@ def robot_mdp_from_calibration(path, **kwargs) -> MDP:
 def hide_grasp(trajectories) -> list[Trajectory]:
     """The learner's view (paper Sec. 3.2): every grab becomes the set {grab hard, grab soft}
     and every release {release hard, release soft}; states (time bins included) stay."""
+
+    def hide(a):
+        members = {a} if isinstance(a, int) else a  # an int, a frozenset or None
+        for group in (GRAB_ACTIONS, RELEASE_ACTIONS):
+            if members is not None and members <= group:
+                return group  # Trajectory stores it as a frozenset of ints
+        return a
+
     out = []
     for i, traj in enumerate(trajectories):
         if not isinstance(traj, Trajectory) or traj.soft:
             raise ValueError(f"trajectory {i} must be a Trajectory of ints/sets")
-        acts = []
-        for a in traj.actions:
-            members = {a} if isinstance(a, int) else (set(a) if a is not None else None)
-            if members is not None and members <= GRAB_ACTIONS:
-                acts.append(frozenset(int(x) for x in GRAB_ACTIONS))
-            elif members is not None and members <= RELEASE_ACTIONS:
-                acts.append(frozenset(int(x) for x in RELEASE_ACTIONS))
-            else:
-                acts.append(a)
-        out.append(Trajectory(traj.states, acts))
+        out.append(Trajectory(traj.states, [hide(a) for a in traj.actions]))
     return out
 
 
@@ -527,9 +532,9 @@ def sample_trajectories(mdp: MDP, policy: np.ndarray, starts, rng) -> list[Traje
     """Roll out ``policy`` (``[H, S]`` ints or ``[H, S, A]`` probabilities) from each start."""
     policy = np.asarray(policy)
     H, S, A = mdp.horizon, mdp.n_states, mdp.n_actions
-    if policy.shape[:2] != (H, S) or policy.ndim not in (2, 3):
+    if policy.shape not in ((H, S), (H, S, A)):
         raise ValueError(
-            f"policy must be [H, S] or [H, S, A] with H={H}, S={S}, got {policy.shape}"
+            f"policy must be [H, S] or [H, S, A] with H={H}, S={S}, A={A}, got {policy.shape}"
         )
     T = mdp.transition
     T = T.tocsr() if scipy.sparse.issparse(T) else T.reshape(S * A, S)
@@ -641,8 +646,8 @@ def policy_callback(mdp: MDP, weights=None, policy: np.ndarray | None = None):
 
     def act(ball_position, ball_type=None, holding=None, time_bin=None, t: int = 0) -> Action:
         if ball_type is None and holding is None and time_bin is None:
-            # one state argument: any 4-tuple (position, type, holding, time bin), e.g. the
-            # a SortingState, as the simulator reports it
+            # one state argument: any 4-tuple (position, type, holding, time bin), e.g. a
+            # SortingState, as the simulator reports it
             ball_position, ball_type, holding, time_bin = ball_position
         if isinstance(t, bool) or not isinstance(t, (int, np.integer)) or t < 0:
             raise ValueError(f"t must be a non-negative int, got {t!r}")

@@ -91,8 +91,8 @@ OCCLUSIONS = ("none", "fixed", "random")
 def state_index(x: int, y: int) -> int:
     """State index of sector ``(x, y)``; ValueError for the wall or outside the grid."""
     try:
-        return _INDEX[(int(x), int(y))]
-    except KeyError:
+        return _INDEX[(x, y)]
+    except (KeyError, TypeError):
         raise ValueError(f"({x}, {y}) is not a sector of the 3x4 grid (wall at {WALL})") from None
 
 
@@ -149,6 +149,8 @@ def make_mdp(horizon: int = HORIZON, success: float = SUCCESS) -> MDP:
 
 def window_hidden(center: int) -> frozenset[int]:
     """Sectors outside the 3x3 window centred on state ``center`` (the occluded ones)."""
+    if isinstance(center, bool) or not isinstance(center, (int, np.integer)):
+        raise ValueError(f"observer sector must be an int state index, got {center!r}")
     if not 0 <= center < N_STATES:
         raise ValueError(f"observer sector must be a state index in 0..{N_STATES - 1}")
     cx, cy = SECTORS[center]
@@ -175,19 +177,25 @@ def expert_policy(mdp: MDP, expert: str = "hard", weights=TRUE_WEIGHTS) -> np.nd
         np.put_along_axis(pi, det[..., None], 1.0, axis=2)
         return pi
     if expert == "soft":
-        return np.asarray(soft_policy(mdp, w))
+        return soft_policy(mdp, w)
     raise ValueError(f"expert must be 'hard' or 'soft', got {expert!r}")
 
 
 def sample_paths(
-    transition: np.ndarray, policy: np.ndarray, n: int, rng: np.random.Generator
+    mdp: MDP, policy: np.ndarray, n: int, rng: np.random.Generator
 ) -> tuple[np.ndarray, np.ndarray]:
     """``n`` complete paths: states ``[n, H+1]`` and actions ``[n, H]`` (int arrays).
 
     Starts are uniform over the non-absorbing sectors; actions follow ``policy [H, S, A]``
-    and moves follow ``transition [S, A, S]``.
+    (as :func:`expert_policy` gives it) and moves follow ``mdp``'s transitions.
     """
-    H = policy.shape[0]
+    H, S, A = mdp.horizon, mdp.n_states, mdp.n_actions
+    policy = np.asarray(policy, dtype=float)
+    if policy.shape != (H, S, A):
+        raise ValueError(f"policy must have shape [H, S, A]=({H}, {S}, {A}), got {policy.shape}")
+    transition = mdp.transition
+    if mdp.sparse:
+        transition = transition.toarray().reshape(S, A, S)
     states = np.empty((n, H + 1), dtype=np.int64)
     actions = np.empty((n, H), dtype=np.int64)
     states[:, 0] = rng.choice(np.array(NON_ABSORBING), size=n)
@@ -232,7 +240,7 @@ def demonstrations(
     rng = np.random.default_rng(seed)
     mdp = make_mdp() if mdp is None else mdp
     pi = expert_policy(mdp, expert)
-    states, actions = sample_paths(np.asarray(mdp.transition), pi, n, rng)
+    states, actions = sample_paths(mdp, pi, n, rng)
     hidden = hidden_sets(occlusion, n, rng)
     trajs = [observe(s, a, h) for s, a, h in zip(states, actions, hidden, strict=True)]
     return trajs, states, actions, hidden
