@@ -29,6 +29,7 @@ from irl.domains.sorting import (
     load_calibration,
     policy_table,
     robot_mdp,
+    robot_mdp_from_calibration,
 )
 
 #: Paper Table 2 (positive, L1-normalised weights of the authors' solver).
@@ -178,7 +179,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--drop-soft", type=float, default=0.17, help="robot drop rate, gentle grasp"
     )
     parser.add_argument(
-        "--calibration", type=Path, help="calibration JSON {'drop': {'hard','soft'}} (overrides)"
+        "--calibration",
+        type=Path,
+        help="calibration JSON from `emirl calibrate` (its drop rates and durations)",
     )
     parser.add_argument(
         "--demos",
@@ -191,14 +194,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args) -> int:
     if args.seeds < 0 or args.balls < 1 or args.l2 < 0 or args.restarts < 1:
-        raise SystemExit("emirl tables: --seeds >= 0, --balls >= 1, --l2 >= 0, --restarts >= 1")
+        raise ValueError("--seeds >= 0, --balls >= 1, --l2 >= 0, --restarts >= 1")
     human = human_mdp()
-    if args.calibration:
+    if args.calibration:  # measured drop rates and durations, as in emirl table1
+        robot = robot_mdp_from_calibration(args.calibration)
         cal = load_calibration(args.calibration)
         drop_hard, drop_soft = cal["drop"]["hard"], cal["drop"]["soft"]
     else:
         drop_hard, drop_soft = args.drop_hard, args.drop_soft
-    robot = robot_mdp(drop_hard, drop_soft)
+        robot = robot_mdp(drop_hard, drop_soft)
 
     if args.demos:
         demos = demo_io.load(args.demos, mdp=human)
