@@ -17,7 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from irl import MDP, Trajectory, posterior
-from irl.planning import _rewards, forward_occupancy, soft_backward
+from irl.planning import forward_occupancy, rewards, soft_backward
 
 DENSE_LIMIT = 1_000  # states; a dense [S, A, S] grid of 10 000 states needs 3.2 GB
 
@@ -78,7 +78,7 @@ def best_time(fn, repeat: int = 5, budget: float = 10.0) -> float:
 
 
 def one_pass(mdp: MDP, w) -> None:
-    log_pi, _ = soft_backward(mdp, _rewards(mdp, w))
+    log_pi, _ = soft_backward(mdp, rewards(mdp, w))
     forward_occupancy(mdp, np.exp(log_pi), mdp.initial)
 
 

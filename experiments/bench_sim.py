@@ -1,8 +1,9 @@
 """``emirl bench sim``: throughput of a full 24-ball sort against raw ``mj_step``.
 
 Measures (single thread, best of ``--repeats``) the physics steps per second of a 24-ball
-sort through the primitive layer (:func:`sim.runner.run_ball` with the scripted correct
-policy, as :func:`sim.runner.run_sort` runs it), the same number of raw ``mj_step`` calls on
+sort through the primitive layer (:func:`experiments.pipeline.sort_balls`, the loop of
+``emirl table1``, with the scripted correct policy
+:func:`irl.domains.sorting.correct_action`), the same number of raw ``mj_step`` calls on
 the same scene, the wall time per ball, and raw ``mj_step`` on a 24-ball scene with sleep
 (the alternative design of keeping every ball in the scene).
 """
@@ -20,38 +21,36 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _sort_once(sim, policy, seed: int):
     """One 24-ball sort; returns (wall seconds, physics steps, outcomes)."""
-    import numpy as np
+    from experiments.pipeline import sort_balls
 
-    from sim.runner import ball_sequence, run_ball
-
-    rng = np.random.default_rng(seed)
     dt = sim.model.opt.timestep
-    steps, outs = 0, []
-    t0 = time.perf_counter()
-    for t in ball_sequence(6, rng):
-        outs.append(run_ball(sim, t, policy, rng))
+    steps = 0
+
+    def count(_i, _outcome, _trace) -> None:
+        nonlocal steps
         steps += int(round(sim.data.time / dt))  # each ball starts at time 0
+
+    t0 = time.perf_counter()
+    outs = sort_balls(policy, 6, seed, sim=sim, on_ball=count)
     return time.perf_counter() - t0, steps, outs
 
 
 def run(args) -> int:
     import mujoco
 
-    from irl.domains.sorting import BallType
+    from irl.domains.sorting import BallType, correct_action
     from sim.pincher_sim import PincherSim
-    from sim.runner import scripted_policy
     from sim.scene import build_scene
 
     if args.repeats < 1:
         raise ValueError(f"--repeats must be >= 1, got {args.repeats}")
     sim = PincherSim()
-    policy = scripted_policy()
-    runs = [_sort_once(sim, policy, args.seed) for _ in range(args.repeats)]
+    runs = [_sort_once(sim, correct_action, args.seed) for _ in range(args.repeats)]
     wall, steps, outs = min(runs, key=lambda r: r[0])
     m, d = sim.model, sim.data
     raw = float("inf")
     for _ in range(args.repeats):
-        mujoco.mj_resetDataKeyframe(m, d, sim._home_key)  # arm holding, ball parked at rest
+        mujoco.mj_resetDataKeyframe(m, d, sim.home_keyframe)  # arm holding, ball parked at rest
         t0 = time.perf_counter()
         mujoco.mj_step(m, d, nstep=steps)
         raw = min(raw, time.perf_counter() - t0)

@@ -1,25 +1,24 @@
 """``emirl calibrate``: measure drop and damage rates of the simulated Pincher.
 
-For every ball type and grasp (default = grab hard + release hard, gentle = grab soft +
-release soft) run N seeded grasp-and-carry trials (grab, centre, bin, release), read drops
+For every ball type and grasp (default = grab default + release default, gentle = grab gentle +
+release gentle) run N seeded grasp-and-carry trials (grab, centre, bin, release), read drops
 and damage from the physics, and print them with Wilson 95 % intervals beside the paper's
-robot-MDP values (drop 0.11 default, 0.17 gentle). ``--json`` writes what the robot MDP
-loads: ``{"drop": {"hard": p, "soft": p}, "damage": {"<BallType name>": {"hard": p,
-"soft": p}}, "trials": N, ...}`` ("hard"/"soft" = the grasp, not the ball).
+robot-MDP values (:func:`experiments.calibration.paper`). ``--json PATH`` also writes them in
+the layout :mod:`experiments.calibration` reads: ``{"drop": {"default": p, "gentle": p},
+"damage": {"<BallType name>": {"default": p, "gentle": p}}, "trials": N, "durations": ...}``.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 
-PAPER_DROP = {"hard": 0.11, "soft": 0.17}
-GRASPS = ("hard", "soft")
-GRASP_LABEL = {"hard": "default", "soft": "gentle"}
-DEFAULT_JSON = Path(__file__).resolve().parent / "data" / "calibration.json"
+from experiments import calibration
+from experiments.io import write_json
+from irl.domains.sorting import GRASPS
 
 
 def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -38,16 +37,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="trials per ball type and grasp (default 400)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, default=None,
-                        help=f"write the rates here (shipped file: {DEFAULT_JSON})")
+                        help="also write the rates to this JSON (the shipped one: "
+                        f"{calibration.DEFAULT_PATH})")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def calibrate(trials: int, seed: int = 0, progress: bool = True) -> dict:
     """Run the trials; return the JSON-ready dictionary."""
     from tqdm import tqdm
 
-    from irl.domains.sorting import BallType
+    from irl.domains.sorting import BallType, correct_action
     from sim.pincher_sim import PincherSim, SimConfig
-    from sim.runner import run_ball, scripted_policy
+    from sim.runner import run_ball
 
     if trials <= 0:
         raise ValueError(f"--trials must be positive, got {trials}")
@@ -58,7 +59,7 @@ def calibrate(trials: int, seed: int = 0, progress: bool = True) -> dict:
     jobs = [(t, g) for t in BallType for g in GRASPS]
     bar = tqdm(total=len(jobs) * trials, disable=not progress, desc="calibrate", leave=False)
     for j, (t, grasp) in enumerate(jobs):
-        policy = scripted_policy(gentle={b: grasp == "soft" for b in BallType})
+        policy = partial(correct_action, gentle=grasp == "gentle")
         rng = np.random.default_rng([seed, j])
         c = {"drop": 0, "damage": 0, "sorted": 0}
         for _ in range(trials):
@@ -88,40 +89,39 @@ def calibrate(trials: int, seed: int = 0, progress: bool = True) -> dict:
         "damage_ci95": per_type(lambda c: wilson(c["damage"], trials)),
         "sorted": per_type(lambda c: c["sorted"] / trials),
         "seed": seed,
-        "paper_drop": PAPER_DROP,
-        "note": "grasp-and-carry trials in MuJoCo (sim/pincher_sim.py); 'hard'/'soft' = "
-                "default/gentle grasp and release; drop = ball left the gripper before the "
-                "release; damage = soft ball peak handling contact force > threshold; "
+        "paper_drop": calibration.paper().drop,
+        "note": "grasp-and-carry trials in MuJoCo (sim/pincher_sim.py); 'default'/'gentle' = "
+                "the grasp and release; drop = ball left the gripper before the release; "
+                "damage = soft ball peak handling contact force > threshold; "
                 "durations = mean primitive time per action (s)",
         "damage_threshold_N": cfg.damage_threshold,
-        "force_N": {"hard": cfg.force_default, "soft": cfg.force_gentle},
+        "force_N": {"default": cfg.force_default, "gentle": cfg.force_gentle},
     }
 
 
 def format_report(res: dict) -> str:
+    paper = calibration.paper().drop
     lines = [f"trials per ball type and grasp: {res['trials']}",
              f"{'rate':<24}{'grasp':<9}{'measured':>9}  {'95% CI':<17}{'paper':>6}"]
     for g in GRASPS:
         lo, hi = res["drop_ci95"][g]
-        lines.append(f"{'drop (all types)':<24}{GRASP_LABEL[g]:<9}{res['drop'][g]:>9.3f}  "
-                     f"[{lo:.3f}, {hi:.3f}]   {PAPER_DROP[g]:>6.2f}")
+        lines.append(f"{'drop (all types)':<24}{g:<9}{res['drop'][g]:>9.3f}  "
+                     f"[{lo:.3f}, {hi:.3f}]   {paper[g]:>6.2f}")
     for t, per in res["damage"].items():
         for g in GRASPS:
             lo, hi = res["damage_ci95"][t][g]
-            lines.append(f"{'damage ' + t:<24}{GRASP_LABEL[g]:<9}{per[g]:>9.3f}  "
+            lines.append(f"{'damage ' + t:<24}{g:<9}{per[g]:>9.3f}  "
                          f"[{lo:.3f}, {hi:.3f}]")
     for t, per in res["drop_by_type"].items():
-        lines.append(f"{'drop ' + t:<24}default {per['hard']:.3f}   gentle {per['soft']:.3f}")
+        lines.append(f"{'drop ' + t:<24}default {per['default']:.3f}   gentle {per['gentle']:.3f}")
     lines.append("mean primitive durations (s): " + ", ".join(
         f"{a.lower()} {v:.2f}" for a, v in res["durations"].items()))
     return "\n".join(lines)
 
 
 def run(args) -> int:
-    res = calibrate(args.trials, args.seed)
+    res = calibrate(args.trials, args.seed, progress=not args.no_progress)
     print(format_report(res))
     if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(res, indent=2) + "\n")
-        print(f"wrote {args.json}")
+        print(f"wrote {write_json(args.json, res)}")
     return 0

@@ -14,8 +14,8 @@ import os
 import sys
 
 # The core's matrices are small: BLAS threads only contend with each other and with the
-# worker processes (measured: maxent_irl 80 ms with 2 OpenBLAS threads under load, 2.5 ms
-# with one). Read by OpenBLAS when numpy loads, so it must be set before any import of it.
+# worker processes, and make the learners slower, not faster. Read by OpenBLAS when numpy
+# loads, so it must be set before any import of it.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 # name -> (module, one-line help)

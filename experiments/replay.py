@@ -1,10 +1,11 @@
 """``emirl replay``: a rerun recording (.rrd) of one 24-ball run of a learned policy.
 
 Learns the rewards of one seed exactly as ``emirl table1`` does, runs the chosen
-method's robot policy on the Pincher ball by ball with tracing on, and writes
+method's robot policy through the same ball-by-ball loop (:mod:`experiments.pipeline`)
+with tracing on, and writes
 every body pose on a ``sim_time`` timeline, the MDP state and chosen action as
 text, gripper force and per-ball peak contact force as plots, and drop / damage
-events. Open it with ``rerun run.rrd``.
+events. Open it with ``rerun out/run.rrd`` (the default ``--out``).
 
 With ``--frames DIR`` it also renders the run to ``DIR/frame_00000.png``, ... at ``--fps``
 frames per second of simulated time (``--size WxH``, the camera of :mod:`sim.view`): each
@@ -23,9 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments.methods import METHODS, learn_rewards
-from experiments.table1 import CORRECT_BIN, calibration_path, make_robot, score, sim_policy
-from irl.domains.sorting import human_demonstrations
+from experiments import calibration
+from experiments.methods import METHODS
+from experiments.pipeline import correctly_sorted, learn_weights, score, sort_balls
+from irl.domains.sorting import robot_policy
 
 FRAME_PATTERN = "frame_%05d.png"
 _FRAME_RE = re.compile(r"frame_(\d{5,})\.png")
@@ -62,7 +64,8 @@ def frame_indices(times: np.ndarray, fps: float) -> np.ndarray:
 
 
 def write_frames(model, times, qpos, frames_dir: Path, fps: float = 30.0,
-                 size: tuple[int, int] = (640, 480), geom_matid: dict | None = None) -> int:
+                 size: tuple[int, int] = (640, 480), geom_matid: dict | None = None,
+                 progress: bool = False) -> int:
     """Render the run to ``frames_dir/frame_%05d.png``; returns the number of frames.
 
     ``times [N]`` (increasing) and ``qpos [N, nq]`` are the recorded samples;
@@ -73,6 +76,7 @@ def write_frames(model, times, qpos, frames_dir: Path, fps: float = 30.0,
     """
     import mujoco
     from PIL import Image
+    from tqdm import tqdm
 
     from sim.view import scene_camera
 
@@ -102,7 +106,8 @@ def write_frames(model, times, qpos, frames_dir: Path, fps: float = 30.0,
     with ThreadPoolExecutor(max_workers=1) as pool:
         try:
             with mujoco.Renderer(model, height, width) as renderer:
-                for k, i in enumerate(idx):
+                for k, i in enumerate(tqdm(idx, desc="frames", unit="frame",
+                                           disable=not progress)):
                     for g, mats in geom_matid.items():
                         model.geom_matid[g] = mats[i]
                     data.qpos[:] = qpos[i]
@@ -124,32 +129,33 @@ def write_frames(model, times, qpos, frames_dir: Path, fps: float = 30.0,
     return len(idx)
 
 
-def record_run(method: str, seed: int, out: Path, calibration: Path | None, n_per_type: int = 6,
-               restarts: int = 10, every: int = 10, frames: Path | None = None,
-               fps: float = 30.0, size: tuple[int, int] = (640, 480)) -> dict:
+def record_run(method: str, seed: int, out: Path, cal: calibration.Calibration,
+               n_per_type: int = 6, restarts: int = 10, every: int = 10,
+               frames: Path | None = None, fps: float = 30.0, size: tuple[int, int] = (640, 480),
+               progress: bool = False) -> dict:
     """Run one seed's policy for ``method`` with tracing and write the recording (and, with
     ``frames``, the PNG frames: see :func:`write_frames`)."""
-    from sim.pincher_sim import PincherSim, Trace
+    from tqdm import tqdm
+
+    from sim.pincher_sim import PincherSim
     from sim.recording import write_recording
-    from sim.runner import ball_sequence, run_ball
 
-    demos = human_demonstrations(n_balls=4 * n_per_type, seed=seed)
-    weights = learn_rewards(demos, seed=seed, restarts=restarts)[method]
-    policy = sim_policy(make_robot(calibration), weights)
+    weights = learn_weights(seed, n_per_type, restarts, methods=(method,))[method]
+    policy = robot_policy(calibration.robot_mdp(cal), weights)
 
-    rng = np.random.default_rng(seed)  # the same order, placement and physics as table1
     sim = PincherSim()
     times, xpos, xquat, qpos, mats, grip, peak = [], [], [], [], [], [], []
     ball_geom = int(sim.scene.ball_geom[0])
-    texts, events, outcomes = [], [], []
+    texts, events = [], []
     offset = 0.0
-    for i, ball_type in enumerate(ball_sequence(n_per_type, rng)):
-        trace = Trace(every=every)
-        o = run_ball(sim, ball_type, policy, rng, trace=trace)
-        outcomes.append(o)
+    bar = tqdm(total=4 * n_per_type, desc="balls", unit="ball", disable=not progress)
+
+    def record(i: int, o, trace) -> None:
+        nonlocal offset
+        bar.update()
         arr = trace.arrays()
         if arr["times"].size == 0:
-            continue
+            return
         t0 = arr["times"][0]
         t = arr["times"] - t0 + offset
         times.append(t)
@@ -162,16 +168,19 @@ def record_run(method: str, seed: int, out: Path, calibration: Path | None, n_pe
         peak.append(np.maximum.accumulate(force))
         clock = offset
         for state, action, duration in zip(o.states, o.actions, o.durations, strict=False):
-            texts.append((clock, "mdp", f"ball {i} ({ball_type.name.lower()}): "
+            texts.append((clock, "mdp", f"ball {i} ({o.ball_type.name.lower()}): "
                           f"{_state_text(state)} -> {action.name.lower()}"))
             clock += duration
         for te, label in trace.events:
             events.append((te - t0 + offset, f"ball {i}: {label}"))
-        right = "sorted" if o.sorted_bin == CORRECT_BIN[o.ball_type] else "not sorted"
+        right = "sorted" if correctly_sorted(o) else "not sorted"
         texts.append((t[-1], "mdp", f"ball {i} done: {right}, dropped={o.dropped}, "
                       f"damaged={o.damaged}, peak force {o.peak_force:.2f} N"))
         offset = t[-1] + 0.1
 
+    # the same order, placement and physics as table1
+    outcomes = sort_balls(policy, n_per_type, seed, sim=sim, trace_every=every, on_ball=record)
+    bar.close()
     times = np.concatenate(times)
     path = write_recording(
         out,
@@ -191,7 +200,8 @@ def record_run(method: str, seed: int, out: Path, calibration: Path | None, n_pe
         start = time.perf_counter()
         result["png_frames"] = write_frames(sim.model, times, np.concatenate(qpos), frames,
                                             fps=fps, size=size,
-                                            geom_matid={ball_geom: np.concatenate(mats)})
+                                            geom_matid={ball_geom: np.concatenate(mats)},
+                                            progress=progress)
         result["png_seconds"] = time.perf_counter() - start
     return result
 
@@ -204,28 +214,29 @@ def _state_text(state) -> str:
 def add_arguments(parser) -> None:
     parser.add_argument("--method", choices=METHODS, default="em", help="learner (default em)")
     parser.add_argument("--seed", type=int, default=0, help="seed, as in table1 (default 0)")
-    parser.add_argument("--out", type=Path, default=Path("run.rrd"), help="recording path")
+    parser.add_argument("--out", type=Path, default=Path("out/run.rrd"),
+                        help="recording path (default out/run.rrd)")
     parser.add_argument("--balls-per-type", type=int, default=6, help="balls of each type (6)")
     parser.add_argument("--every", type=int, default=10, help="record every N physics steps")
     parser.add_argument("--restarts", type=int, default=10, help="EM restarts (default 10)")
-    parser.add_argument("--calibration", type=Path, default=None, help="calibration JSON")
-    parser.add_argument("--paper-drop", action="store_true", help="drop rates 0.11 / 0.17")
+    calibration.add_argument(parser)
     parser.add_argument("--frames", type=Path, default=None, metavar="DIR",
                         help="also render PNG frames DIR/frame_00000.png, ...")
     parser.add_argument("--fps", type=float, default=30.0,
                         help="PNG frames per second of simulated time (default 30)")
     parser.add_argument("--size", default="640x480", metavar="WxH",
                         help="PNG frame size in pixels (default 640x480)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def run(args) -> int:
     start = time.perf_counter()
     fps = _check_fps(args.fps)  # bad --fps / --size fail before the run, not after it
     size = parse_size(args.size)
-    calibration = calibration_path(args.calibration, args.paper_drop)
-    res = record_run(args.method, args.seed, args.out, calibration, n_per_type=args.balls_per_type,
+    cal = calibration.resolve(args.calibration)
+    res = record_run(args.method, args.seed, args.out, cal, n_per_type=args.balls_per_type,
                      restarts=args.restarts, every=args.every, frames=args.frames, fps=fps,
-                     size=size)
+                     size=size, progress=not args.no_progress)
     balls = 4 * args.balls_per_type
     print(f"{args.method}, seed {args.seed}: sorted {res['sorted']}/{balls}, dropped "
           f"{res['dropped']}, damaged {res['damaged']}; {res['frames']} recorded samples")

@@ -11,26 +11,26 @@ is averaged over ``--seeds`` demonstrations (seeds ``seed .. seed+N-1``).
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
+from experiments import calibration
+from experiments.io import write_json
 from experiments.methods import DEFAULT_L2, LABELS, METHODS, applicable_methods, learn
 from irl import ile
-from irl.domains import demonstrations as demo_io
 from irl.domains.sorting import (
+    CORRECT_BIN,
     FEATURE_NAMES,
     TRUE_WEIGHTS,
+    BallPosition,
     BallType,
     human_demonstrations,
     human_mdp,
-    load_calibration,
     policy_table,
-    robot_mdp,
-    robot_mdp_from_calibration,
 )
+from irl.domains.sorting import csv_format as demo_io
 
 #: Paper Table 2 (positive, L1-normalised weights of the authors' solver).
 PAPER_WEIGHTS = {
@@ -54,27 +54,31 @@ TYPE_LABELS = {
 }
 
 
-def expected_handling(ball_type: BallType) -> tuple[int, bool]:
-    """The right (bin, gentle) for a type: sort by colour, soft types gently."""
-    return (1 if ball_type in (BallType.HARD_BLACK, BallType.SOFT_RED) else 2), ball_type.soft
+def correct_bin(ball_type: BallType) -> int:
+    """The number (1 or 2) of the bin :data:`~irl.domains.sorting.CORRECT_BIN` names."""
+    return 1 if CORRECT_BIN[ball_type] == BallPosition.BIN1 else 2
+
+
+def is_correct(ball_type: BallType, bin_: int | None, gentle: bool) -> bool:
+    """Right bin, and gentle exactly for the soft types."""
+    return bin_ == correct_bin(ball_type) and gentle == ball_type.soft
 
 
 def policy_summary(mdp, weights) -> dict[str, dict]:
     """Table 3 row as JSON: ``{"1".."4": {"bin", "gentle", "gentle_release", "correct"}}``."""
     out = {}
     for bt, row in policy_table(mdp, weights).items():
-        want = expected_handling(bt)
         out[str(int(bt))] = {
             "bin": row["bin"],
             "gentle": row["gentle"],
             "gentle_release": bool(row["release"] is not None and row["release"].gentle),
-            "correct": (row["bin"], row["gentle"]) == want,
+            "correct": is_correct(bt, row["bin"], row["gentle"]),
         }
     return out
 
 
 def pattern_ok(method: str, summary: dict) -> bool:
-    """The property the issue asks of ``method``'s Table 3 row: EM and control right for every
+    """Whether ``method``'s Table 3 row has the paper's pattern: EM and control right for every
     type; MaxEnt sorted by colour and everything firm; IRL* has no required pattern (True)."""
     if method in ("em", "control"):
         return all(v["correct"] for v in summary.values())
@@ -85,7 +89,7 @@ def pattern_ok(method: str, summary: dict) -> bool:
 
 def sorted_ok(summary: dict) -> bool:
     """Every type goes to its colour's bin."""
-    return all(v["bin"] == expected_handling(BallType(int(k)))[0] for k, v in summary.items())
+    return all(v["bin"] == correct_bin(BallType(int(k))) for k, v in summary.items())
 
 
 def handling_ok(summary: dict) -> bool:
@@ -141,7 +145,7 @@ def format_table3(policies: dict[str, dict]) -> str:
             for v in policies[m].values()
         )
         paper = "".join(
-            f"{_cell(b, g, (b, g) != expected_handling(bt)):{width}s}"
+            f"{_cell(b, g, not is_correct(bt, b, g)):{width}s}"
             for bt, (b, g) in zip(BallType, PAPER_POLICY[m], strict=True)
         )
         lines.append(f"{LABELS[m]:24s}{'ours':6s}{ours}".rstrip())
@@ -169,20 +173,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--seeds", type=int, default=10, help="demonstration sets for the ILE (10; 0 skips)"
     )
-    parser.add_argument("--balls", type=int, default=24, help="balls per demonstration (24)")
+    parser.add_argument("--balls-per-type", type=int, default=6,
+                        help="balls of each type per demonstration (6)")
     parser.add_argument("--l2", type=float, default=DEFAULT_L2, help="ridge of the learners")
     parser.add_argument("--restarts", type=int, default=10, help="EM restarts (10)")
-    parser.add_argument(
-        "--drop-hard", type=float, default=0.11, help="robot drop rate, default grasp"
-    )
-    parser.add_argument(
-        "--drop-soft", type=float, default=0.17, help="robot drop rate, gentle grasp"
-    )
-    parser.add_argument(
-        "--calibration",
-        type=Path,
-        help="calibration JSON from `emirl calibrate` (its drop rates and durations)",
-    )
+    calibration.add_argument(parser)
     parser.add_argument(
         "--demos",
         type=Path,
@@ -190,26 +185,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--save-demos", type=Path, help="write the demonstration used to this CSV")
     parser.add_argument("--json", type=Path, help="write every number to this JSON file")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def run(args) -> int:
-    if args.seeds < 0 or args.balls < 1 or args.l2 < 0 or args.restarts < 1:
-        raise ValueError("--seeds >= 0, --balls >= 1, --l2 >= 0, --restarts >= 1")
+    if args.seeds < 0 or args.balls_per_type < 1 or args.l2 < 0 or args.restarts < 1:
+        raise ValueError("--seeds >= 0, --balls-per-type >= 1, --l2 >= 0, --restarts >= 1")
+    balls = 4 * args.balls_per_type
     human = human_mdp()
-    if args.calibration:  # measured drop rates and durations, as in emirl table1
-        robot = robot_mdp_from_calibration(args.calibration)
-        cal = load_calibration(args.calibration)
-        drop_hard, drop_soft = cal["drop"]["hard"], cal["drop"]["soft"]
-    else:
-        drop_hard, drop_soft = args.drop_hard, args.drop_soft
-        robot = robot_mdp(drop_hard, drop_soft)
+    cal = calibration.resolve(args.calibration)
+    robot = calibration.robot_mdp(cal)
 
     if args.demos:
         demos = demo_io.load(args.demos, mdp=human)
         source = str(args.demos)
     else:
-        demos = human_demonstrations(args.balls, seed=args.seed, mdp=human)
-        source = f"synthetic human, {args.balls} balls, seed {args.seed}"
+        demos = human_demonstrations(balls, seed=args.seed, mdp=human)
+        source = f"synthetic human, {balls} balls, seed {args.seed}"
     methods = applicable_methods(demos)
     if args.save_demos:
         demo_io.save(args.save_demos, demos, comment=source)
@@ -219,7 +211,7 @@ def run(args) -> int:
     weights = {m: r.weights for m, r in learned.items()}
     policies = {m: policy_summary(robot, w) for m, w in weights.items()}
 
-    print(f"Demonstration: {source}; robot drop rates hard {drop_hard:g}, soft {drop_soft:g}\n")
+    print(f"Demonstration: {source}; {cal.describe()}\n")
     print(format_table2(weights))
     print()
     print(format_table3(policies))
@@ -229,11 +221,11 @@ def run(args) -> int:
         values = {m: [] for m in methods}
         counts = {m: {"sorted": 0, "handling": 0, "pattern_ok": 0} for m in methods}
         seeds = range(args.seed, args.seed + args.seeds)
-        for s in tqdm(seeds, desc="ILE seeds", leave=False, disable=None):
+        for s in tqdm(seeds, desc="ILE seeds", leave=False, disable=args.no_progress):
             if s == args.seed:  # the demonstration of Tables 2-3, already learned from
                 runs = learned
             else:
-                runs = learn(human_demonstrations(args.balls, seed=s, mdp=human), s, **opts)
+                runs = learn(human_demonstrations(balls, seed=s, mdp=human), s, **opts)
             for m, r in runs.items():
                 values[m].append(ile(human, TRUE_WEIGHTS, r.weights))
                 summary = policy_summary(robot, r.weights)
@@ -257,10 +249,11 @@ def run(args) -> int:
             "source": source,
             "seed": args.seed,
             "seeds": list(range(args.seed, args.seed + args.seeds)) if ile_stats else [],
-            "balls": args.balls,
+            "balls": balls,
             "l2": args.l2,
             "restarts": args.restarts,
-            "drop": {"hard": drop_hard, "soft": drop_soft},
+            "drop": cal.drop,
+            "drop_source": cal.label,
             "features": list(FEATURE_NAMES),
             "true_weights": TRUE_WEIGHTS.tolist(),
             "weights": {m: [float(x) for x in w] for m, w in weights.items()},
@@ -273,8 +266,7 @@ def run(args) -> int:
             "ile": ile_stats,
             "info": {m: _jsonable(r.info) for m, r in learned.items()},
         }
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(out, indent=2) + "\n")
+        write_json(args.json, out)
     return 0
 
 

@@ -18,25 +18,23 @@ Methods, as called here: ``hidden_data_em(restarts=10, select="likelihood")``,
 whose features fire only in the forest, stay 0), ``irl_star`` (the core's defaults).
 ILE is ``irl.ile`` (finite horizon, L1 over the 11 states at t = 0).
 
-What the numbers show and why (100 runs, docs/figure3.json): EM and MaxEnt coincide in (a)
-(the core returns MaxEnt's solve when nothing is hidden); in (b) MaxEnt sits at ILE 172.4
-in every run: the goal and penalty weights keep their initial 0 and the movement weight it
-learns is a constant reward, so every action ties and it plays N everywhere. EM tracks (a)
-(3.05 vs 2.78 at n = 50) because the forest is small and the dynamics pin its hidden states
-(entering it from (3,3) by E can only land in (4,3), which is absorbing); in (c) EM falls
-from 79.6 to 2.9. EM's and MaxEnt's ILE does not reach exactly 0 at 50 trajectories: in
-23 of 100 runs the demonstrations hold more penalty steps than slips alone explain (one
-early slip into (4,2) counts 4 steps), MaxEnt's soft model explains them with a positive
-penalty weight, and the learned policy walks into (4,2) from (4,1) or (3,2) when the goal
-is out of reach before the horizon (ILE 13.25 each). IRL*, which scores the observed actions
-by their regret under the learned reward besides matching the counts, ends above 0 in fewer
-runs (9).
+What the figure shows and why (the numbers: README.md): EM and MaxEnt coincide in (a) (the
+core returns MaxEnt's solve when nothing is hidden); in (b) MaxEnt's ILE is the same in every
+run: the goal and penalty weights keep their initial 0 and the movement weight it learns is a
+constant reward, so every action ties and it plays N everywhere. EM tracks (a) because the
+forest is small and the dynamics pin its hidden states (entering it from (3,3) by E can only
+land in (4,3), which is absorbing); in (c) EM's ILE falls with the number of trajectories.
+EM's and MaxEnt's ILE does not reach exactly 0 at 50 trajectories: in some runs the
+demonstrations hold more penalty steps than slips alone explain (one early slip into (4,2)
+counts 4 steps), MaxEnt's soft model explains them with a positive penalty weight, and the
+learned policy walks into (4,2) from (4,1) or (3,2) when the goal is out of reach before the
+horizon. IRL*, which scores the observed actions by their regret under the learned reward
+besides matching the counts, ends above 0 in fewer runs.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import time
@@ -45,6 +43,8 @@ from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
+
+from experiments.io import write_json
 
 PANELS = ("none", "fixed", "random")
 METHODS = ("em", "maxent", "irl_star")
@@ -61,9 +61,9 @@ DEFAULT_RUNS = 30
 #: Hard-optimal demonstrations put the empirical feature counts on (or, by sampling noise,
 #: beyond) the boundary of what a soft policy can reach, where the dual has no finite
 #: minimiser; the core's box |w| <= 100 (``irl.maxent.MAX_WEIGHT``) keeps it finite. A
-#: ridge is worse here (measured, 30 runs: ILE at n = 1 in (a) 61 with l2 = 0.01 vs 44
-#: with 0; in (c) at n = 5, 14.5 vs 6.4): it pulls the weakly identified penalty weight
-#: towards 0, i.e. above the negative movement weight, so the penalty looks harmless.
+#: ridge gives a higher ILE with few trajectories (try ``--l2 0.01``): it pulls the weakly
+#: identified penalty weight towards 0, i.e. above the negative movement weight, so the
+#: penalty looks harmless.
 DEFAULT_L2 = 0.0
 MAX_TRAJECTORIES = 50
 
@@ -116,7 +116,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=min(2, os.cpu_count() or 1),
         help="parallel worker processes over runs",
     )
-    parser.add_argument("--out", type=Path, default=Path("docs/figure3.png"), help="PNG path")
+    parser.add_argument("--out", type=Path, default=Path("out/figure3.png"),
+                        help="PNG path (default out/figure3.png)")
     parser.add_argument("--json", type=Path, default=None, help="write every number here")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -211,7 +212,7 @@ def collect(
 
 # --------------------------------------------------------------------------- summary
 def summarise(ile: dict, counts, runs: int, seed: int, **extra) -> dict:
-    """The JSON layout of the issue: panels -> methods -> n, mean, std; p-values of (b)."""
+    """The figure's numbers: panels -> methods -> n, mean, std, per run; p-values of (b)."""
     from scipy import stats
 
     doc: dict = {
@@ -403,7 +404,5 @@ def run(args) -> int:
     plot(doc, args.out)
     print(f"figure: {args.out}")
     if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(doc, indent=1))
-        print(f"numbers: {args.json}")
+        print(f"numbers: {write_json(args.json, doc)}")
     return 0

@@ -16,12 +16,14 @@ from .mdp import MDP
 from .metrics import ile
 from .planning import (
     causal_entropy,
+    one_hot_policy,
     optimal_policy,
     policy_value,
     q_values,
     soft_policy,
     soft_values,
 )
+from .sampling import sample_trajectories
 from .trajectory import Observations, Trajectory, as_observations
 
 __all__ = [
@@ -39,10 +41,12 @@ __all__ = [
     "irl_star",
     "maxent_irl",
     "observed_log_likelihood",
+    "one_hot_policy",
     "optimal_policy",
     "policy_value",
     "posterior",
     "q_values",
+    "sample_trajectories",
     "soft_policy",
     "soft_values",
 ]

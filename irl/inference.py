@@ -15,7 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .mdp import MDP, check_weights
-from .planning import _rewards, feature_counts, model_expected_features, soft_backward
+from .planning import feature_counts, model_expected_features, rewards, soft_backward
 from .trajectory import Observations, as_observations
 
 _LOG_FLOOR = np.log(1e-300)
@@ -53,7 +53,7 @@ def posterior_from_log_policy(mdp: MDP, log_pi: np.ndarray, obs: Observations) -
     # Floor probabilities that underflow (huge weights) so that only the MDP's structure
     # (transitions, initial state, inapplicable actions) can make an observation impossible.
     pi = np.exp(np.maximum(log_pi, _LOG_FLOOR))
-    if not mdp._all_applicable:
+    if not mdp.all_applicable:
         pi *= mdp.applicable.T.reshape((1, A, S) + (1,) * len(log_pi.shape[3:]))
     # broadcast shapes: states [S, N, *B], joint [A, S, N, *B]
     Es = obs.state_ev.reshape(obs.state_ev.shape + (1,) * nb)  # [H+1, S, N, 1..]
@@ -123,7 +123,7 @@ def _log_space_posterior(mdp: MDP, log_pi: np.ndarray, obs: Observations) -> Pos
     N = obs.n_trajectories
     lp = log_pi.reshape(H, A * S, 1, -1)  # [H, R, 1, B]
     B = lp.shape[-1]
-    T = sp.coo_matrix(mdp._T)
+    T = sp.coo_matrix(mdp.transition_flat)
     rows, cols, logv = T.row, T.col, np.log(T.data)[:, None, None]
     by_row = np.lexsort((cols, rows))
     by_col = np.lexsort((rows, cols))
@@ -184,7 +184,7 @@ def posterior(mdp: MDP, weights, trajectories) -> Posterior:
     """
     w = check_weights(mdp, weights, batch=True)
     obs = as_observations(mdp, trajectories)
-    log_pi, _ = soft_backward(mdp, _rewards(mdp, w))
+    log_pi, _ = soft_backward(mdp, rewards(mdp, w))
     return posterior_from_log_policy(mdp, log_pi, obs)
 
 

@@ -12,12 +12,12 @@ action) takes another action -- so that a reward which makes everything tie does
 policy, counted over the observable pairs only and computed exactly from the data's
 start states. It needs the same occluded set in every trajectory.
 
-Departure from the authors' code (see ``shared/notes/irl-facts.md``): they minimise
+Departure from the authors' code: they minimise
 ``-sum Q n + || (mu_pi - mu_E)(1 + exp(sum Q n)) ||`` with raw Q-values, which rewards
 inflating every weight and overflows; we score the observed actions by their regret, made
 scale-free by ``|w|_1`` (the policy depends only on the direction of ``w``), and restart
-Nelder-Mead from a few ``uniform(0, 1)`` points. On the UAV grid this lowers IRL*'s ILE
-several-fold; it stays a baseline that ignores what it cannot see.
+Nelder-Mead from a few ``uniform(0, 1)`` points. It stays a baseline that ignores what it
+cannot see.
 """
 
 from __future__ import annotations
@@ -28,7 +28,14 @@ from scipy.optimize import minimize
 from .inference import empirical_initial
 from .maxent import IRLResult, masked_mdp, observed_feature_counts
 from .mdp import MDP, check_weights
-from .planning import _rewards, feature_counts, forward_occupancy, greedy_actions, hard_backward
+from .planning import (
+    feature_counts,
+    forward_occupancy,
+    greedy_actions,
+    hard_backward,
+    one_hot_policy,
+    rewards,
+)
 from .trajectory import Trajectory, as_observations
 
 
@@ -96,8 +103,8 @@ def irl_star(
     a_mask = obs.action_ev[t_idx, :, n_idx] > 0  # [P, A]
 
     def objective(w):
-        Q, V = hard_backward(mdp, _rewards(mdp, w))  # [H, A, S], [H+1, S]
-        policy = _greedy(Q)
+        Q, V = hard_backward(mdp, rewards(mdp, w))  # [H, A, S], [H+1, S]
+        policy = one_hot_policy(greedy_actions(Q), mdp.n_actions, axis=1)  # [H, A, S]
         regret = 0.0
         if t_idx.size:
             q_obs = np.where(a_mask, Q[t_idx, :, s_idx], -np.inf).max(axis=1)
@@ -127,12 +134,3 @@ def irl_star(
         if best is None or res.fun < best.fun:
             best = res
     return IRLResult(np.asarray(best.x), bool(best.success), str(best.message), int(best.nit), mu_e)
-
-
-def _greedy(Q: np.ndarray) -> np.ndarray:
-    """One-hot greedy policy ``[H, A, S]`` from ``Q [H, A, S]`` (ties to the lowest action)."""
-    best = greedy_actions(Q)  # [H, S]
-    H, A, S = Q.shape
-    pi = np.zeros_like(Q)
-    pi[np.arange(H)[:, None], best, np.arange(S)[None, :]] = 1.0
-    return pi

@@ -47,10 +47,7 @@ def masked_mdp(mdp: MDP, visible) -> MDP:
         vis = vis[:, :, None]
     elif vis.shape != (S, A, K):
         raise ValueError(f"visible must have shape [S, A]=({S}, {A}) or [S, A, K], got {vis.shape}")
-    masked = mdp._copy()
-    masked.features = mdp.features * vis
-    masked._F = np.ascontiguousarray(masked.features.transpose(1, 0, 2).reshape(-1, K))
-    return masked
+    return mdp.with_features(mdp.features * vis)
 
 
 def observed_feature_counts(mdp: MDP, obs: Observations) -> np.ndarray:

@@ -35,15 +35,9 @@ class MDP:
     """
 
     def __init__(self, transition, features, initial, horizon, applicable=None):
-        features = np.asarray(features, dtype=float)
-        if features.ndim != 3:
-            raise ValueError(f"features must have shape [S, A, K], got shape {features.shape}")
-        n_states, n_actions, n_features = features.shape
-        if min(n_states, n_actions, n_features) < 1:
-            raise ValueError(f"features must be non-empty, got shape {features.shape}")
-        if not np.all(np.isfinite(features)):
-            raise ValueError("features contain NaN or inf")
-        self.n_states, self.n_actions, self.n_features = n_states, n_actions, n_features
+        features = _check_features(features)
+        n_states, n_actions, _ = features.shape
+        self.n_states, self.n_actions = n_states, n_actions
 
         self._T = self._validate_transition(transition)  # (A*S, S), action-major
         self._TT = self._T.T.tocsr() if sp.issparse(self._T) else self._T.T
@@ -65,14 +59,18 @@ class MDP:
         if empty.size:
             raise ValueError(f"states {empty[:10].tolist()} have no applicable action")
 
-        self.features = features
         self.initial = initial
         self.horizon = horizon
         self.applicable = applicable
+        self._set_features(features)
         # action-major copies used by the algorithms
-        self._F = np.ascontiguousarray(features.transpose(1, 0, 2).reshape(-1, n_features))
         self._log_mask = np.where(applicable.T, 0.0, -np.inf)  # [A, S]
         self._all_applicable = bool(applicable.all())
+
+    def _set_features(self, features: np.ndarray) -> None:
+        self.features = features
+        self.n_features = features.shape[2]
+        self._F = np.ascontiguousarray(features.transpose(1, 0, 2).reshape(-1, self.n_features))
 
     # ------------------------------------------------------------------ validation
     def _validate_transition(self, transition):
@@ -115,6 +113,27 @@ class MDP:
             )
         return T
 
+    # ------------------------------------------------------------------ action-major views
+    @property
+    def features_flat(self) -> np.ndarray:
+        """Features action-major, ``[A*S, K]`` with row ``a*S + s`` (read-only use)."""
+        return self._F
+
+    @property
+    def transition_flat(self):
+        """Transitions action-major, ``(A*S, S)`` with row ``a*S + s``, dense or sparse CSR."""
+        return self._T
+
+    @property
+    def log_mask(self) -> np.ndarray:
+        """``[A, S]``: 0 where an action is applicable, ``-inf`` where it is not."""
+        return self._log_mask
+
+    @property
+    def all_applicable(self) -> bool:
+        """True when every action is applicable in every state."""
+        return self._all_applicable
+
     # ------------------------------------------------------------------ helpers
     @property
     def sparse(self) -> bool:
@@ -155,6 +174,10 @@ class MDP:
         """A copy with another initial distribution."""
         return self._copy(initial=initial)
 
+    def with_features(self, features) -> MDP:
+        """A copy with other features ``[S, A, K']`` (same states and actions, any ``K' >= 1``)."""
+        return self._copy(features=features)
+
     def _copy(self, **changes):
         new = object.__new__(MDP)
         new.__dict__.update(self.__dict__)
@@ -162,6 +185,8 @@ class MDP:
             new.horizon = _check_horizon(changes["horizon"])
         if "initial" in changes:
             new.initial = _check_initial(changes["initial"], self.n_states)
+        if "features" in changes:
+            new._set_features(_check_features(changes["features"], self.n_states, self.n_actions))
         return new
 
     def __repr__(self) -> str:
@@ -170,6 +195,23 @@ class MDP:
             f"MDP(S={self.n_states}, A={self.n_actions}, K={self.n_features}, "
             f"H={self.horizon}, {kind})"
         )
+
+
+def _check_features(features, n_states: int | None = None, n_actions: int | None = None):
+    """``features`` as a finite float array ``[S, A, K]`` (``S``, ``A`` checked when given)."""
+    features = np.asarray(features, dtype=float)
+    if features.ndim != 3:
+        raise ValueError(f"features must have shape [S, A, K], got shape {features.shape}")
+    if min(features.shape) < 1:
+        raise ValueError(f"features must be non-empty, got shape {features.shape}")
+    if n_states is not None and features.shape[:2] != (n_states, n_actions):
+        raise ValueError(
+            f"features must have shape [S, A, K] with S={n_states}, A={n_actions}, "
+            f"got shape {features.shape}"
+        )
+    if not np.all(np.isfinite(features)):
+        raise ValueError("features contain NaN or inf")
+    return features
 
 
 def _check_initial(initial, n_states: int) -> np.ndarray:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .mdp import MDP, check_weights
-from .planning import _rewards, hard_backward, optimal_policy, policy_value
+from .planning import hard_backward, optimal_policy, policy_value, rewards
 
 
 def ile(mdp: MDP, true_weights, learned_weights) -> float:
@@ -16,6 +16,6 @@ def ile(mdp: MDP, true_weights, learned_weights) -> float:
     reward. ``ile(mdp, w, w) == 0``.
     """
     w_true = check_weights(mdp, true_weights)
-    _, V = hard_backward(mdp, _rewards(mdp, w_true))
+    _, V = hard_backward(mdp, rewards(mdp, w_true))
     v_learned = policy_value(mdp, w_true, optimal_policy(mdp, learned_weights))
     return float(np.abs(V[0] - v_learned).sum())

@@ -12,17 +12,21 @@ import numpy as np
 from .mdp import MDP, check_weights
 
 
-def _rewards(mdp: MDP, weights: np.ndarray) -> np.ndarray:
-    """``r[a, s, b]`` for weights ``[K]`` (b absent) or ``[B, K]``."""
+def rewards(mdp: MDP, weights: np.ndarray) -> np.ndarray:
+    """Action-major rewards ``r[a, s]`` for weights ``[K]``, ``r[a, s, b]`` for ``[B, K]``.
+
+    Unvalidated (the input of :func:`soft_backward` / :func:`hard_backward`); use
+    :meth:`MDP.reward` for a checked ``[S, A]`` reward.
+    """
     w = np.asarray(weights, dtype=float)
-    r = mdp._F @ w.T  # [A*S] or [A*S, B]
+    r = mdp.features_flat @ w.T  # [A*S] or [A*S, B]
     return r.reshape((mdp.n_actions, mdp.n_states) + w.shape[:-1])
 
 
 def _mask(mdp: MDP, ndim_extra: int) -> np.ndarray | None:
-    if mdp._all_applicable:
+    if mdp.all_applicable:
         return None
-    return mdp._log_mask.reshape(mdp._log_mask.shape + (1,) * ndim_extra)
+    return mdp.log_mask.reshape(mdp.log_mask.shape + (1,) * ndim_extra)
 
 
 def soft_backward(mdp: MDP, rewards: np.ndarray):
@@ -67,7 +71,7 @@ def forward_occupancy(mdp: MDP, policy: np.ndarray, initial: np.ndarray) -> np.n
 def feature_counts(mdp: MDP, occupancy: np.ndarray) -> np.ndarray:
     """``sum_{s,a} occupancy[a, s, ...] phi(s, a)`` as ``[K]`` or ``[..., K]``."""
     flat = occupancy.reshape(mdp.n_actions * mdp.n_states, -1)
-    out = flat.T @ mdp._F  # [B, K]
+    out = flat.T @ mdp.features_flat  # [B, K]
     return out.reshape(occupancy.shape[2:] + (mdp.n_features,))
 
 
@@ -77,14 +81,14 @@ def soft_policy(mdp: MDP, weights) -> np.ndarray:
     Computed in log space; finite for large weights and long horizons.
     """
     w = check_weights(mdp, weights)
-    log_pi, _ = soft_backward(mdp, _rewards(mdp, w))
+    log_pi, _ = soft_backward(mdp, rewards(mdp, w))
     return np.exp(log_pi).transpose(0, 2, 1)
 
 
 def soft_values(mdp: MDP, weights) -> np.ndarray:
     """Soft values ``V[t, s]``, shape ``[H+1, S]`` (``V[H] = 0``)."""
     w = check_weights(mdp, weights)
-    return soft_backward(mdp, _rewards(mdp, w))[1]
+    return soft_backward(mdp, rewards(mdp, w))[1]
 
 
 def soft_solution(mdp: MDP, weights: np.ndarray, initial: np.ndarray):
@@ -93,7 +97,7 @@ def soft_solution(mdp: MDP, weights: np.ndarray, initial: np.ndarray):
     ``weights`` ``[K]`` (``initial`` ``[S]``) or a batch ``[B, K]`` (``initial`` ``[S, B]``);
     the counts are ``[K]`` or ``[B, K]``. Unvalidated: the public functions check first.
     """
-    log_pi, V = soft_backward(mdp, _rewards(mdp, weights))
+    log_pi, V = soft_backward(mdp, rewards(mdp, weights))
     return V, feature_counts(mdp, forward_occupancy(mdp, np.exp(log_pi), initial))
 
 
@@ -133,7 +137,7 @@ def hard_backward(mdp: MDP, rewards: np.ndarray):
 def q_values(mdp: MDP, weights):
     """Hard-max ``Q[t, s, a]`` ``[H, S, A]`` and ``V[t, s]`` ``[H+1, S]`` (inapplicable: -inf)."""
     w = check_weights(mdp, weights)
-    Q, V = hard_backward(mdp, _rewards(mdp, w))
+    Q, V = hard_backward(mdp, rewards(mdp, w))
     return Q.transpose(0, 2, 1), V
 
 
@@ -143,6 +147,18 @@ def greedy_actions(Q: np.ndarray, atol: float = 1e-9) -> np.ndarray:
     return (Q >= V - atol * np.maximum(1.0, np.abs(V))).argmax(axis=1)
 
 
+def one_hot_policy(actions, n_actions: int, axis: int = -1) -> np.ndarray:
+    """Deterministic policy ``actions`` (ints, e.g. ``[H, S]``) as 0/1 probabilities.
+
+    The action axis is appended (``[H, S, A]``) or, with ``axis``, put there (``axis=1``
+    gives the action-major ``[H, A, S]`` of the internal passes).
+    """
+    actions = np.asarray(actions)
+    out = np.zeros(actions.shape + (n_actions,))
+    np.put_along_axis(out, actions[..., None], 1.0, axis=-1)
+    return np.ascontiguousarray(np.moveaxis(out, -1, axis))
+
+
 def optimal_policy(mdp: MDP, weights, atol: float = 1e-9) -> np.ndarray:
     """Deterministic optimal policy ``[H, S]`` (action indices).
 
@@ -150,7 +166,7 @@ def optimal_policy(mdp: MDP, weights, atol: float = 1e-9) -> np.ndarray:
     not distinguish two actions picks the same one every time.
     """
     w = check_weights(mdp, weights)
-    Q, _ = hard_backward(mdp, _rewards(mdp, w))
+    Q, _ = hard_backward(mdp, rewards(mdp, w))
     return greedy_actions(Q, atol)
 
 
@@ -167,8 +183,7 @@ def policy_value(mdp: MDP, weights, policy) -> np.ndarray:
             raise ValueError("a deterministic policy must hold integer action indices")
         if policy.min() < 0 or policy.max() >= A:
             raise ValueError(f"policy actions must be in [0, {A})")
-        probs = np.zeros((H, A, S))
-        probs[np.arange(H)[:, None], policy, np.arange(S)[None, :]] = 1.0
+        probs = one_hot_policy(policy, A, axis=1)
     elif policy.shape == (H, S, A):
         probs = policy.transpose(0, 2, 1).astype(float)
         if np.any(probs < 0) or np.any(np.abs(probs.sum(axis=1) - 1) > 1e-8):
@@ -177,13 +192,13 @@ def policy_value(mdp: MDP, weights, policy) -> np.ndarray:
         raise ValueError(
             f"policy must have shape [H, S]=({H}, {S}) or [H, S, A], got {policy.shape}"
         )
-    if not mdp._all_applicable:
+    if not mdp.all_applicable:
         used = probs.sum(axis=0) > 0
         bad = np.argwhere(used & ~mdp.applicable.T)
         if bad.size:
             a, s = bad[0]
             raise ValueError(f"policy takes inapplicable action {a} in state {s}")
-    r = _rewards(mdp, w)
+    r = rewards(mdp, w)
     V = np.zeros(S)
     for t in range(H - 1, -1, -1):
         Q = r + mdp.expect_next(V) if t < H - 1 else r

@@ -1,8 +1,8 @@
-"""MuJoCo simulation of the PhantomX Pincher ball-sorting task (issue 3).
+"""MuJoCo simulation of the PhantomX Pincher ball-sorting task.
 
 Modules: :mod:`sim.scene` (dm_control.mjcf scene builder), :mod:`sim.ik` (analytic IK),
 :mod:`sim.pincher_sim` (primitives, state read from the physics, drops and damage),
-:mod:`sim.runner` (``run_ball`` / ``run_sort``), :mod:`sim.env` (``dm_env`` wrapper),
+:mod:`sim.runner` (``run_ball``: one ball), :mod:`sim.env` (``dm_env`` wrapper),
 :mod:`sim.view` (PNG / viewer), :mod:`sim.recording` (rerun recorder).
 """
 

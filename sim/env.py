@@ -16,7 +16,7 @@ import dm_env
 import numpy as np
 from dm_env import specs
 
-from irl.domains.sorting import (
+from irl.domains.sorting.vocabulary import (
     N_ACTIONS,
     N_POSITIONS,
     N_TIME_BINS,
@@ -52,7 +52,7 @@ class SortingEnv(dm_env.Environment):
             "holding_ball": np.int64(s.holding_ball),
             "time_bin": np.int64(s.time_bin),
             "ball_pos": sim.ball_pos,
-            "ball_quat": d.xquat[sim._ball_body].copy(),
+            "ball_quat": sim.ball_quat,
             "tool_pos": sim.tool_pos,
             "gripper_opening": np.float64(d.qpos[sim.scene.finger_qpos].sum()),
         }

@@ -5,26 +5,51 @@ parallel and form a planar 3-link chain whose last link (wrist -> tool point) is
 chosen approach pitch. Angles are measured from the vertical, as the joints are at q = 0
 (arm straight up): link i points along ``(sin theta_i, cos theta_i)`` in the (r, z) plane,
 with ``theta_1 = q_s``, ``theta_2 = q_s + q_e``, ``theta_3 = q_s + q_e + q_w``.
+
+The link lengths and joint limits are read from ``models/pincher/pincher.xml`` (body
+offsets, the ``tool`` site and the joint ranges), so the IK and the MuJoCo model cannot
+disagree.
 """
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import mujoco
 import numpy as np
 
-#: shoulder axis height above the base origin (table top), m: 0.081 base + 0.019 + 0.04
-SHOULDER_Z = 0.14
-L1 = 0.105  # shoulder -> elbow
-L2 = 0.105  # elbow -> wrist
-L3 = 0.085  # wrist -> tool point (finger centre)
-
+#: the robot's MJCF, the one home of its geometry
+PINCHER_XML = Path(__file__).resolve().parent.parent / "models" / "pincher" / "pincher.xml"
 JOINT_NAMES = ("pan", "shoulder", "elbow", "wrist")
-LOWER = np.array([-2.617, -2.2, -2.42, -1.72])
-UPPER = np.array([2.617, 2.16, 2.38, 1.68])
+
+
+def _geometry(path: Path) -> tuple[float, float, float, float, np.ndarray, np.ndarray]:
+    """Shoulder axis height, the three link lengths and the joint limits of the MJCF."""
+    m = mujoco.MjModel.from_xml_path(str(path))
+
+    def offset_z(kind: mujoco.mjtObj, name: str) -> float:
+        i = mujoco.mj_name2id(m, kind, name)
+        pos = m.body_pos[i] if kind == mujoco.mjtObj.mjOBJ_BODY else m.site_pos[i]
+        if np.any(pos[:2] != 0):
+            raise ValueError(f"{name!r} is not on its parent's z axis: the IK assumes it")
+        return float(pos[2])
+
+    body, site = mujoco.mjtObj.mjOBJ_BODY, mujoco.mjtObj.mjOBJ_SITE
+    shoulder_z = (offset_z(body, "base") + offset_z(body, "pan_link")
+                  + offset_z(body, "shoulder_link"))
+    joints = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in JOINT_NAMES]
+    limits = m.jnt_range[joints].copy()
+    return (shoulder_z, offset_z(body, "elbow_link"), offset_z(body, "wrist_link"),
+            offset_z(site, "tool"), limits[:, 0], limits[:, 1])
+
+
+#: shoulder axis height above the base origin (table top), m; then the link lengths:
+#: shoulder -> elbow (L1), elbow -> wrist (L2), wrist -> tool point between the fingers (L3);
+#: joint limits (rad) of pan, shoulder, elbow, wrist
+SHOULDER_Z, L1, L2, L3, LOWER, UPPER = _geometry(PINCHER_XML)
 
 #: tool pointing straight down (top-down grasp)
 TOP_DOWN = np.pi
-
-
 def forward(q: np.ndarray) -> np.ndarray:
     """Tool-point position (base frame) of joint angles ``q = (pan, shoulder, elbow, wrist)``."""
     q = np.asarray(q, dtype=float)

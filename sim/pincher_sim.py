@@ -8,16 +8,16 @@ limit, plus a gripper command.
 ==============  ===============================================================  ===========
 action          primitive                                                        applicable
 ==============  ===============================================================  ===========
-GRAB_HARD       descend, close with the default force limit, lift                TABLE, free
-GRAB_SOFT       the same with the gentle force limit (same duration, paper 4.1)  TABLE, free
+GRAB_DEFAULT    descend, close with the default force limit, lift                TABLE, free
+GRAB_GENTLE     the same with the gentle force limit (same duration, paper 4.1)  TABLE, free
 MOVE_CENTER     carry to above the centre pad                                    TABLE, held
 MOVE_BIN1/2     carry to above bin 1 / bin 2                                     CENTER, held
-RELEASE_HARD    open quickly above the bin (the ball falls ~6 cm)                BIN1/2, held
-RELEASE_SOFT    lower into the bin, open slowly, rise                            BIN1/2, held
+RELEASE_DEFAULT open quickly above the bin (the ball falls ~6 cm)                BIN1/2, held
+RELEASE_GENTLE  lower into the bin, open slowly, rise                            BIN1/2, held
 ==============  ===============================================================  ===========
 
 An action that is not applicable in the current state raises ``ValueError`` (see
-:func:`irl.domains.sorting.applicable_actions`). The MDP state is read from the physics,
+:func:`irl.domains.sorting.vocabulary.applicable_actions`). The MDP state is read from the physics,
 never from the MDP:
 ``holding_ball`` = both finger pads touch the ball, ``ball_position`` from where the ball
 is (pick spot, centre pad, inside a bin's footprint, or else ``DROPPED``).
@@ -26,7 +26,8 @@ Measurement: the largest contact normal force on the ball at every step (a ``max
 contact sensor). ``peak_force`` is the peak while the robot handles the ball (approach,
 pinch, carry, release and the landing in the bin after a release); ``damage`` = a soft ball
 whose ``peak_force`` crosses :attr:`SimConfig.damage_threshold` (hard balls never damage).
-``drop`` = a ball that stops touching both pads for 10 ms while held, before a release (or
+``drop`` = a ball that stops touching both pads for :attr:`SimConfig.drop_steps` physics
+steps while held, before a release (or
 that a grasp knocks off the pick spot). After a drop the ball's fall and landing go to
 ``drop_impact_force`` instead: the paper counts drops and damage separately.
 """
@@ -38,7 +39,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from irl.domains.sorting import (
+from irl.domains.sorting.vocabulary import (
     GRAB_ACTIONS,
     Action,
     BallPosition,
@@ -48,7 +49,10 @@ from irl.domains.sorting import (
     time_bin,
 )
 from sim import ik
-from sim.scene import BALL_RADIUS, BALL_SPECS, ROBOT, Scene, build_scene
+from sim.scene import BALL_RADIUS, BALL_SPECS, BIN_FLOOR_TOP, ROBOT, Scene, build_scene
+
+#: min-jerk profile: peak velocity = 15/8 * distance / duration
+_MIN_JERK_PEAK = 1.875
 
 
 @dataclass(frozen=True)
@@ -61,7 +65,9 @@ class Variability:
     - ``place_sd``: s.d. (m) of where the ball is put down around the pick spot (by hand);
     - ``servo_sd``: s.d. (rad) of a per-ball offset on each arm servo (AX-12A resolution
       0.29 deg, gear backlash, horn calibration);
-    - ``force_rel_sd``: relative s.d. of the gripper's torque-limited squeeze.
+    - ``force_rel_sd``: relative s.d. of the gripper's torque-limited squeeze;
+    - ``mass_min_rel`` / ``force_min_rel``: floors on the drawn mass / squeeze, relative to
+      nominal (keep the normal draws physical).
     """
 
     mass_rel_sd: float = 0.1
@@ -69,6 +75,8 @@ class Variability:
     place_sd: float = 0.0025
     servo_sd: float = 0.005
     force_rel_sd: float = 0.1
+    mass_min_rel: float = 0.5
+    force_min_rel: float = 0.3
 
     @staticmethod
     def none() -> Variability:
@@ -84,17 +92,30 @@ class SimConfig:
     force_gentle: float = 0.15  # per-finger squeeze (N), gentle grasp
     damage_threshold: float = 0.6  # soft ball: peak contact normal force (N) that deforms it
     speed_limit: float = 3.09  # rad/s, half the AX-12A no-load speed (6.18 rad/s)
-    z_carry: float = 0.08  # tool height while carrying (m above the table)
-    z_grasp: float = BALL_RADIUS + 0.001
-    z_place: float = 0.003 + BALL_RADIUS + 0.002  # bin floor + radius + 2 mm gap
-    t_descend: float = 0.3
-    t_close: float = 0.35
-    t_lift: float = 0.3
-    t_open_fast: float = 0.1
-    t_after_open: float = 0.25
-    t_open_slow: float = 0.35
-    t_min_move: float = 0.3
-    settle_max: float = 2.0
+    z_carry: float = 0.08  # tool height while carrying (m above the table); also home
+    z_grasp: float = BALL_RADIUS + 0.001  # tool height of the pinch: 1 mm above the ball centre
+    z_place: float = BIN_FLOOR_TOP + BALL_RADIUS + 0.002  # gentle placement: 2 mm above the floor
+    t_descend: float = 0.3  # s, grasp: carry height -> pinch height
+    t_close: float = 0.35  # s, grasp: linear close of the jaws
+    t_lift: float = 0.3  # s, grasp / gentle release: back up to the carry height
+    t_open_fast: float = 0.1  # s, default release: open the jaws
+    t_after_open: float = 0.25  # s, default release: hold still while the ball falls
+    t_place: float = 0.4  # s, gentle release: lower the ball into the bin
+    t_open_slow: float = 0.35  # s, gentle release: linear opening of the jaws
+    t_min_move: float = 0.3  # s, shortest carry (the speed limit sets longer ones)
+    drop_steps: int = 5  # physics steps (10 ms at 2 ms) without a two-pad pinch = a drop
+    settle_max: float = 2.0  # s, the longest wait for a released / dropped ball to rest
+    settle_every: int = 5  # physics steps between checks of the ball's speed while settling
+    settle_checks: int = 5  # consecutive quiet checks that end the settling
+    settle_speed2: float = 1e-6  # (m/s)^2: a ball slower than 1 mm/s is at rest
+    fallen_z: float = -0.5  # m: a ball below this fell off the table (floor at -0.7 m)
+    # where the ball is, read from its centre (m; arena.xml: pick site, centre pad, bins)
+    bin_half_inner: float = 0.035  # half the bins' inner 70 mm footprint
+    bin_z_range: tuple[float, float] = (-0.01, 0.11)  # heights that count as "in a bin"
+    bin_rest_z: float = 0.035  # below this a ball in a bin's footprint is in it (walls 30 mm)
+    near_xy: float = 0.03  # radius around the pick spot / centre pad that counts as there
+    table_rest_z: float = 0.02  # below this a free ball at the pick spot lies on the table
+    table_min_z: float = -0.005  # below this the ball fell past the table top
     variability: Variability = field(default_factory=Variability)
 
 
@@ -167,7 +188,8 @@ class PincherSim:
         self.data = mujoco.MjData(self.model)
         m, s = self.model, self.scene
         self._dt = float(m.opt.timestep)
-        self._home_key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, f"{ROBOT}/home")
+        #: id of the robot's ``home`` keyframe (pincher.xml): arm up, gripper open
+        self.home_keyframe = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, f"{ROBOT}/home")
         self.pick_xy = m.site_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "pick"), :2].copy()
         self.center_xy = m.body_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "center"),
                                     :2].copy()
@@ -208,15 +230,15 @@ class PincherSim:
     def sample_params(self, ball_type: BallType, rng: np.random.Generator) -> BallParams:
         """Draw one ball's physical parameters from :attr:`SimConfig.variability`."""
         v = self.config.variability
-        nominal = BALL_SPECS[BallType(ball_type)][0]
-        mass = nominal * max(0.5, 1 + v.mass_rel_sd * rng.standard_normal())
+        nominal = BALL_SPECS[BallType(ball_type)].mass
+        mass = nominal * max(v.mass_min_rel, 1 + v.mass_rel_sd * rng.standard_normal())
         return BallParams(
             ball_type=BallType(ball_type),
             mass=float(mass),
             friction=float(rng.uniform(*v.friction)),
             place=self.pick_xy + v.place_sd * rng.standard_normal(2),
             servo_offset=v.servo_sd * rng.standard_normal(4),
-            force_scale=float(max(0.3, 1 + v.force_rel_sd * rng.standard_normal())),
+            force_scale=float(max(v.force_min_rel, 1 + v.force_rel_sd * rng.standard_normal())),
         )
 
     def reset_ball(self, ball_type: BallType | BallParams, rng: np.random.Generator | None = None,
@@ -225,16 +247,16 @@ class PincherSim:
         params = ball_type if isinstance(ball_type, BallParams) else self.sample_params(
             ball_type, rng if rng is not None else np.random.default_rng())
         m, d = self.model, self.data
-        mujoco.mj_resetDataKeyframe(m, d, self._home_key)
+        mujoco.mj_resetDataKeyframe(m, d, self.home_keyframe)
         g, b = self._ball_geom, self._ball_body
-        material = BALL_SPECS[params.ball_type][1]
-        m.geom_matid[g] = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_MATERIAL, material)
-        m.geom_solimp[g] = self.scene.ball_solimp[params.ball_type]
+        spec = BALL_SPECS[params.ball_type]
+        m.geom_matid[g] = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_MATERIAL, spec.material)
+        m.geom_solimp[g] = spec.solimp
         m.geom_friction[g, 0] = params.friction
         m.body_mass[b] = params.mass
-        m.body_inertia[b] = 0.4 * params.mass * BALL_RADIUS**2
+        m.body_inertia[b] = 0.4 * params.mass * BALL_RADIUS**2  # solid sphere
         mujoco.mj_setConst(m, d)
-        mujoco.mj_resetDataKeyframe(m, d, self._home_key)
+        mujoco.mj_resetDataKeyframe(m, d, self.home_keyframe)
         d.qpos[self._ball_q:self._ball_q + 3] = (*params.place, BALL_RADIUS)
         d.qpos[self._ball_q + 3:self._ball_q + 7] = (1, 0, 0, 0)
         d.qpos[self.scene.arm_qpos] = self.q_home + params.servo_offset
@@ -256,6 +278,11 @@ class PincherSim:
         return self.data.xpos[self._ball_body].copy()
 
     @property
+    def ball_quat(self) -> np.ndarray:
+        """The active ball's orientation (w, x, y, z)."""
+        return self.data.xquat[self._ball_body].copy()
+
+    @property
     def tool_pos(self) -> np.ndarray:
         return self.data.site_xpos[self.scene.tool_site].copy()
 
@@ -265,29 +292,31 @@ class PincherSim:
         return bool(sd[self._left_adr] > 0 and sd[self._right_adr] > 0)
 
     def in_bin(self, xyz: np.ndarray | None = None) -> BallPosition | None:
-        """The bin whose inner 70 x 70 mm footprint contains ``xyz`` (default: the ball), from
-        1 cm below the table up to 11 cm (above the carry height, so a held ball counts)."""
+        """The bin whose inner footprint contains ``xyz`` (default: the ball), within
+        :attr:`SimConfig.bin_z_range` (up to above the carry height, so a held ball counts)."""
         p = self.ball_pos if xyz is None else np.asarray(xyz)
+        cfg = self.config
+        half, (z_lo, z_hi) = cfg.bin_half_inner, cfg.bin_z_range
         for k, c in self.bin_xy.items():
             a = -self.bin_yaw[k]
             dx, dy = p[0] - c[0], p[1] - c[1]
             lx = np.cos(a) * dx - np.sin(a) * dy
             ly = np.sin(a) * dx + np.cos(a) * dy
-            if abs(lx) < 0.035 and abs(ly) < 0.035 and -0.01 < p[2] < 0.11:
+            if abs(lx) < half and abs(ly) < half and z_lo < p[2] < z_hi:
                 return k
         return None
 
     def ball_position(self) -> BallPosition:
         """Where the ball is (read from the physics)."""
-        p = self.ball_pos
+        p, cfg = self.ball_pos, self.config
         held = self.holding()
         b = self.in_bin(p)
-        if b is not None and (held or p[2] < 0.035):
+        if b is not None and (held or p[2] < cfg.bin_rest_z):
             return b
-        if held and np.linalg.norm(p[:2] - self.center_xy) < 0.03:
+        if held and np.linalg.norm(p[:2] - self.center_xy) < cfg.near_xy:
             return BallPosition.CENTER
-        if np.linalg.norm(p[:2] - self.pick_xy) < 0.03 and p[2] > -0.005:
-            if held or p[2] < 0.02:
+        if np.linalg.norm(p[:2] - self.pick_xy) < cfg.near_xy and p[2] > cfg.table_min_z:
+            if held or p[2] < cfg.table_rest_z:
                 return BallPosition.TABLE
         return BallPosition.DROPPED
 
@@ -340,7 +369,7 @@ class PincherSim:
         tracing = self.trace is not None
         watch = self._held_expected
         falling = self.dropped
-        lost = 0
+        lost, drop_steps = 0, self.config.drop_steps
         for i in range(n):
             dctrl[:] = ctrl[i]
             mujoco.mj_step(m, d)
@@ -352,7 +381,7 @@ class PincherSim:
                 peak = f
             if watch and not (sd[la] > 0 and sd[ra] > 0):
                 lost += 1
-                if lost >= 5:  # 10 ms without a two-pad pinch: the ball left the gripper
+                if lost >= drop_steps:  # the ball left the gripper
                     watch = False
                     falling = True
                     self.dropped = True
@@ -369,13 +398,16 @@ class PincherSim:
         return n * self._dt
 
     def settle(self) -> None:
-        """Step with the arm still until the ball rests (or sleeps, or ``settle_max``)."""
+        """Step with the arm still until the ball rests (or falls off the table, or
+        ``settle_max`` passes)."""
         m, d, cfg = self.model, self.data, self.config
         vadr, pa = self._ball_v, self._peak_adr
         sd = d.sensordata
         quiet = 0
         peak = self.drop_impact_force if self.dropped else self.peak_force
         tracing = self.trace is not None
+        every, checks, speed2, fallen = (cfg.settle_every, cfg.settle_checks, cfg.settle_speed2,
+                                         cfg.fallen_z)
         for i in range(int(cfg.settle_max / self._dt)):
             mujoco.mj_step(m, d)
             f = sd[pa]
@@ -383,11 +415,11 @@ class PincherSim:
                 peak = f
             if tracing:
                 self._sample()
-            if i % 5 == 0:
+            if i % every == 0:
                 v = d.qvel[vadr:vadr + 3]
-                if v @ v < 1e-6 or d.xpos[self._ball_body, 2] < -0.5:
+                if v @ v < speed2 or d.xpos[self._ball_body, 2] < fallen:
                     quiet += 1
-                    if quiet >= 5:
+                    if quiet >= checks:
                         break
                 else:
                     quiet = 0
@@ -399,8 +431,8 @@ class PincherSim:
     # ------------------------------------------------------------------ primitives
     def _move_time(self, q_to: np.ndarray) -> float:
         dq = np.max(np.abs(np.asarray(q_to) - self._q_cmd))
-        # min-jerk peak velocity = 1.875 dq / T <= speed_limit
-        return max(self.config.t_min_move, 1.875 * dq / self.config.speed_limit)
+        # min-jerk peak velocity <= speed_limit
+        return max(self.config.t_min_move, _MIN_JERK_PEAK * dq / self.config.speed_limit)
 
     def _above(self, xy: np.ndarray, z: float) -> np.ndarray:
         return ik.solve([xy[0], xy[1], z])
@@ -418,7 +450,7 @@ class PincherSim:
                     f"bin={before.time_bin} -> {action.name}")
         t = 0.0
         if action in GRAB_ACTIONS:
-            force = cfg.force_gentle if action == Action.GRAB_SOFT else cfg.force_default
+            force = cfg.force_gentle if action == Action.GRAB_GENTLE else cfg.force_default
             force *= self.params.force_scale
             self.model.actuator_forcerange[self._grip] = (-force, force)
             grasp_xy = self.pick_xy  # open loop: the robot grasps at the nominal spot
@@ -433,16 +465,16 @@ class PincherSim:
                       self.bin_xy[BallPosition.BIN2]}[action]
             q = self._above(target, cfg.z_carry)
             t += self._run(q, self._closed, self._move_time(q))
-        elif action == Action.RELEASE_HARD:
+        elif action == Action.RELEASE_DEFAULT:
             self._held_expected = False
             self.released = True
             t += self._run(self._q_cmd, self._open, cfg.t_open_fast)
             t += self._run(self._q_cmd, self._open, cfg.t_after_open)
-        else:  # RELEASE_SOFT
+        else:  # RELEASE_GENTLE
             q_hi = self._q_cmd.copy()
             tool = self.tool_pos
             q_lo = self._above(self.ball_pos[:2] if self.in_bin(tool) else tool[:2], cfg.z_place)
-            t += self._run(q_lo, self._closed, cfg.t_descend + 0.1)
+            t += self._run(q_lo, self._closed, cfg.t_place)
             self._held_expected = False
             self.released = True
             t += self._run(q_lo, self._open, cfg.t_open_slow, gripper_profile="linear")

@@ -38,8 +38,8 @@ _DEFAULT_RGBA = np.array([0.5, 0.5, 0.5, 1.0], dtype=np.float32)  # MuJoCo's int
 _PLANE_HALF_THICKNESS = 5e-4
 
 
-class Trace(NamedTuple):
-    """Rollout poses: times [N], xpos [N, nbody, 3], xquat [N, nbody, 4] (w,x,y,z)."""
+class Poses(NamedTuple):
+    """Body poses of a rollout: times [N], xpos [N, nbody, 3], xquat [N, nbody, 4] (w,x,y,z)."""
 
     times: np.ndarray
     xpos: np.ndarray
@@ -414,13 +414,13 @@ def write_recording(
 # --------------------------------------------------------------------------- rollouts
 
 
-def trace_from_rollout(
+def poses_from_rollout(
     model: mujoco.MjModel,
     data: mujoco.MjData,
     n_steps: int,
     ctrl_fn: Callable[[mujoco.MjModel, mujoco.MjData], object] | None = None,
     every: int = 10,
-) -> Trace:
+) -> Poses:
     """Step ``data`` ``n_steps`` times and sample poses every ``every`` steps.
 
     Frame 0 is the state at entry (after ``mj_forward``), then one frame after each
@@ -450,4 +450,4 @@ def trace_from_rollout(
             mujoco.mj_kinematics(model, data)
             times[k], xpos[k], xquat[k] = data.time, data.xpos, data.xquat
             k += 1
-    return Trace(times, xpos, xquat)
+    return Poses(times, xpos, xquat)

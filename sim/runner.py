@@ -1,4 +1,4 @@
-"""Ball-by-ball runs of the sorting task (the API Table 1 calls).
+"""One ball of the sorting task, run by a policy.
 
 :func:`run_ball` reads the MDP state from the simulator, asks a policy for an action,
 executes its primitive, and repeats until the ball is released, dropped, or ``max_steps``
@@ -6,8 +6,9 @@ actions have run. Which bin is "right" is the caller's business: the outcome rep
 bin the ball ended in (or None).
 
 Design: one scene, one active ball re-spawned on the pick spot for every ball (the paper
-also introduced the balls one at a time). Sorted balls are not kept in the bins; ``emirl
-bench sim`` compares this with raw ``mj_step`` on the same scene.
+also introduced the balls one at a time). Sorted balls are not kept in the bins. The
+correct sort is :func:`irl.domains.sorting.vocabulary.correct_action`; the ball-by-ball loop
+over a whole sort lives in :mod:`experiments.pipeline`.
 """
 
 from __future__ import annotations
@@ -17,8 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from irl.domains.sorting import Action, BallPosition, BallType, SortingState
-from sim.pincher_sim import PincherSim, SimConfig, Trace
+from irl.domains.sorting.vocabulary import Action, BallPosition, BallType, SortingState
+from sim.pincher_sim import PincherSim, Trace
 
 Policy = Callable[[SortingState], Action]
 
@@ -46,7 +47,8 @@ def run_ball(sim: PincherSim, ball_type: BallType, policy: Policy,
 
     The policy sees :class:`SortingState` (ball_position incl. DROPPED, ball_type,
     holding_ball, time bin of the previous primitive). A policy that returns an action
-    that is not applicable raises ValueError (see :func:`irl.domains.sorting.applicable_actions`).
+    that is not applicable raises ValueError (see
+    :func:`irl.domains.sorting.vocabulary.applicable_actions`).
     """
     ball_type = BallType(ball_type)
     state = sim.reset_ball(ball_type, rng, trace=trace)
@@ -68,46 +70,3 @@ def run_ball(sim: PincherSim, ball_type: BallType, policy: Policy,
     if (sim.released or sim.dropped) and not sim.holding():
         out.sorted_bin = sim.in_bin()
     return out
-
-
-def scripted_policy(bins: dict[BallType, BallPosition] | None = None,
-                    gentle: dict[BallType, bool] | None = None) -> Policy:
-    """A fixed policy: grab, centre, bin, release; ``gentle[type]`` picks the soft actions.
-
-    Defaults follow the paper's correct sort (types 1, 2 -> bin 1; 3, 4 -> bin 2; clay
-    gently)."""
-    bins = bins or {BallType.HARD_BLACK: BallPosition.BIN1, BallType.SOFT_RED: BallPosition.BIN1,
-                    BallType.HARD_WHITE: BallPosition.BIN2, BallType.SOFT_GREEN: BallPosition.BIN2}
-    gentle = gentle if gentle is not None else {t: t.soft for t in BallType}
-
-    def policy(s: SortingState) -> Action:
-        g = gentle[s.ball_type]
-        if s.ball_position == BallPosition.TABLE and not s.holding_ball:
-            return Action.GRAB_SOFT if g else Action.GRAB_HARD
-        if s.ball_position == BallPosition.TABLE:
-            return Action.MOVE_CENTER
-        if s.ball_position == BallPosition.CENTER:
-            return Action.MOVE_BIN1 if bins[s.ball_type] == BallPosition.BIN1 else Action.MOVE_BIN2
-        if s.ball_position in (BallPosition.BIN1, BallPosition.BIN2):
-            return Action.RELEASE_SOFT if g else Action.RELEASE_HARD
-        raise ValueError(f"no action for state {s}")
-
-    return policy
-
-
-def ball_sequence(n_per_type: int, rng: np.random.Generator) -> list[BallType]:
-    """``n_per_type`` balls of each type in a seeded random order."""
-    seq = [t for t in BallType for _ in range(n_per_type)]
-    return [seq[i] for i in rng.permutation(len(seq))]
-
-
-def run_sort(policy: Policy, n_per_type: int = 6, seed: int = 0, sim: PincherSim | None = None,
-             config: SimConfig | None = None, trace: Trace | None = None,
-             max_steps: int = 12) -> list[BallOutcome]:
-    """Sort ``4 * n_per_type`` balls (seeded order, placement and physics) one at a time."""
-    if n_per_type < 0:
-        raise ValueError(f"n_per_type must be >= 0, got {n_per_type}")
-    rng = np.random.default_rng(seed)
-    sim = sim or PincherSim(config)
-    return [run_ball(sim, t, policy, rng, max_steps=max_steps, trace=trace)
-            for t in ball_sequence(n_per_type, rng)]

@@ -14,24 +14,60 @@ import mujoco
 import numpy as np
 from dm_control import mjcf
 
-from irl.domains.sorting import BallType
-from sim.ik import JOINT_NAMES
+from irl.domains.sorting.vocabulary import BallType
+from sim.ik import JOINT_NAMES, PINCHER_XML
 
-MODEL_DIR = Path(__file__).resolve().parent.parent / "models" / "pincher"
-PINCHER_XML = MODEL_DIR / "pincher.xml"
+MODEL_DIR = PINCHER_XML.parent
 ARENA_XML = MODEL_DIR / "arena.xml"
 SCENE_XML = MODEL_DIR / "scene.xml"
 ROBOT = "phantomx_pincher"
-BALL_RADIUS = 0.010
 
-#: nominal mass (kg), material and default class (arena.xml) of each ball type (20 mm: clay
-#: ~1.8 g/cm^3 -> 7.5 g; solid plastic ball ~5 g)
-BALL_SPECS: dict[BallType, tuple[float, str, str]] = {
-    BallType.HARD_BLACK: (0.005, "black", "ball_hard"),
-    BallType.SOFT_RED: (0.0075, "red", "ball_soft"),
-    BallType.HARD_WHITE: (0.005, "white", "ball_hard"),
-    BallType.SOFT_GREEN: (0.0075, "green", "ball_soft"),
-}
+
+@dataclass(frozen=True)
+class BallSpec:
+    """One ball type as arena.xml defines it (its default class ``ball_<type>``)."""
+
+    dclass: str  # default class in arena.xml
+    mass: float  # kg, nominal
+    radius: float  # m
+    material: str  # material name (the colour)
+    solimp: np.ndarray  # contact impedance (hard: stiff; soft clay: more penetration)
+
+
+def _ball_specs(path: Path) -> dict[BallType, BallSpec]:
+    spec = mujoco.MjSpec.from_file(str(path))
+    out = {}
+    for t in BallType:
+        name = f"ball_{t.name.lower()}"
+        d = spec.find_default(name)
+        if d is None:
+            raise ValueError(f"{path.name} has no default class {name!r}")
+        g = d.geom
+        out[t] = BallSpec(name, float(g.mass), float(g.size[0]), str(g.material),
+                          np.array(g.solimp, dtype=float))
+    return out
+
+
+#: radius, mass, colour and contact of each ball type, read from arena.xml
+BALL_SPECS: dict[BallType, BallSpec] = _ball_specs(ARENA_XML)
+if len({b.radius for b in BALL_SPECS.values()}) != 1:
+    raise ValueError("the simulator assumes one ball radius for every type")
+BALL_RADIUS = BALL_SPECS[BallType.HARD_BLACK].radius
+
+
+def _bin_floor_top(path: Path) -> float:
+    spec = mujoco.MjSpec.from_file(str(path))
+    tops = set()
+    for name in ("bin1_floor", "bin2_floor"):
+        g = spec.geom(name)
+        tops.add(float(g.pos[2] + g.size[2]))
+    if len(tops) != 1:
+        raise ValueError("the simulator assumes both bin floors at one height")
+    return tops.pop()
+
+
+#: height of the bins' floor top above the table (m), from arena.xml
+BIN_FLOOR_TOP = _bin_floor_top(ARENA_XML)
 
 
 def build_mjcf(ball_types: list[BallType] | tuple[BallType, ...] = (BallType.HARD_BLACK,),
@@ -54,11 +90,9 @@ def build_mjcf(ball_types: list[BallType] | tuple[BallType, ...] = (BallType.HAR
                             BALL_RADIUS + 0.03 * (k // 17)], 1)
     parking = np.asarray(parking, dtype=float).reshape(len(types), 3)
     for k, t in enumerate(types):
-        mass, material, dclass = BALL_SPECS[t]
         body = arena.worldbody.add("body", name=f"ball{k}", pos=parking[k])
         body.add("freejoint", name=f"ball{k}")
-        body.add("geom", name=f"ball{k}", dclass=arena.find("default", dclass),
-                 material=arena.find("material", material), mass=mass)
+        body.add("geom", name=f"ball{k}", dclass=arena.find("default", BALL_SPECS[t].dclass))
         arena.sensor.add("contact", name=f"ball{k}_peak", body1=body, reduce="maxforce",
                          num=1, data="found force")
         for side, pad in zip(("left", "right"), pads, strict=True):
@@ -81,8 +115,6 @@ class Scene:
     ball_dof: np.ndarray  # [n] dof address
     ball_sensor: np.ndarray  # [n] sensordata address of the peak-force sensor (found)
     pad_sensor: np.ndarray  # [n, 2] sensordata address of the left / right pad sensor (found)
-    #: contact impedance of each ball type, from its default class in arena.xml
-    ball_solimp: dict[BallType, np.ndarray]
     arm_qpos: np.ndarray  # [4] qpos of pan, shoulder, elbow, wrist
     finger_qpos: np.ndarray  # [2]
     tool_site: int
@@ -120,8 +152,6 @@ def build_scene(ball_types: list[BallType] | tuple[BallType, ...] = (BallType.HA
         ball_sensor=np.array([sensor(f"ball{k}_peak") for k in range(n)], dtype=int),
         pad_sensor=np.array([[sensor(f"ball{k}_{side}") for side in ("left", "right")]
                              for k in range(n)], dtype=int).reshape(n, 2),
-        ball_solimp={t: np.asarray(root.find("default", dclass).geom.solimp, dtype=float)
-                     for t, (_, _, dclass) in BALL_SPECS.items()},
         arm_qpos=np.array([model.jnt_qposadr[mid(J, f"{ROBOT}/{j}")] for j in JOINT_NAMES],
                           dtype=int),
         finger_qpos=np.array([model.jnt_qposadr[mid(J, f"{ROBOT}/finger_{s}")]

@@ -28,7 +28,7 @@ def render_png(path: str, width: int = 960, height: int = 720) -> str:
     import numpy as np
     from matplotlib import image
 
-    from irl.domains.sorting import BallType
+    from irl.domains.sorting.vocabulary import BallType
     from sim.pincher_sim import PincherSim
 
     sim = PincherSim()

@@ -19,7 +19,7 @@ def human():
 
 @pytest.fixture(scope="module")
 def robot():
-    """The robot ball-sorting MDP with the paper's drop rates."""
+    """The robot ball-sorting MDP with the paper's drop rates (Sec. 4.1)."""
     from irl.domains.sorting import robot_mdp
 
-    return robot_mdp()
+    return robot_mdp(drop={"default": 0.11, "gentle": 0.17})

@@ -1,8 +1,12 @@
-"""The ``emirl`` command line: help, dispatch and bad-input errors."""
+"""The ``emirl`` command line: help, dispatch, bad-input errors, consistent options."""
+
+import json
+from pathlib import Path
 
 import pytest
 
-from experiments.cli import BENCHMARKS, SUBCOMMANDS, main
+from experiments.cli import BENCHMARKS, SUBCOMMANDS, build_parser, main
+from experiments.io import write_json
 
 
 def test_help_lists_every_subcommand(capsys):
@@ -27,9 +31,41 @@ def test_bench_help_lists_targets(capsys):
         (["uav", "--runs", "0"], "--runs"),
         (["table1", "--seeds", "0"], "--seeds"),
         (["table1", "--seeds", "1", "--calibration", "/no/such/file.json"], "No such file"),
+        (["tables", "--calibration", "/no/such/file.json"], "No such file"),
+        (["replay", "--calibration", "/no/such/file.json"], "No such file"),
+        (["tables", "--balls-per-type", "0"], "--balls-per-type"),
     ],
 )
 def test_bad_input_is_an_error_message_not_a_traceback(argv, message, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert f"emirl {argv[0]}: error:" in err and message in err
+
+
+def _options(command: str) -> dict:
+    """``{option string: action}`` of one subcommand's parser."""
+    parser = build_parser([command])
+    sub = next(a for a in parser._actions if a.dest == "command").choices[command]
+    return {o: a for a in sub._actions for o in a.option_strings}
+
+
+LONG = ("table1", "tables", "uav", "calibrate", "replay")
+
+
+@pytest.mark.parametrize("command", LONG)
+def test_long_commands_share_their_option_names(command):
+    options = _options(command)
+    assert "--no-progress" in options
+    assert "--balls" not in options  # the count is --balls-per-type wherever there is one
+    if command in ("table1", "tables", "replay"):
+        assert options["--calibration"].default is None  # the shipped file, everywhere
+        assert options["--balls-per-type"].default == 6
+    for action in options.values():
+        default = action.default
+        if isinstance(default, Path):  # default outputs go to out/, which git ignores
+            assert default.parts[0] == "out", (command, default)
+
+
+def test_write_json_makes_the_folder(tmp_path):
+    path = write_json(tmp_path / "a" / "b.json", {"x": [1, 2]})
+    assert path.read_text().endswith("\n") and json.loads(path.read_text()) == {"x": [1, 2]}

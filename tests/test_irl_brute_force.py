@@ -226,7 +226,7 @@ def test_policy_value_of_soft_policy_matches_enumeration():
 @pytest.mark.parametrize("case", [c for c in CASES if not c["deterministic"]])
 def test_log_space_forward_backward_matches_scaled_one(case):
     from irl.inference import _log_space_posterior, posterior_from_log_policy
-    from irl.planning import _rewards, soft_backward
+    from irl.planning import rewards, soft_backward
     from irl.trajectory import as_observations
 
     mdp, *_ = random_mdp(21, S=4, A=3, K=3, H=4, **case)
@@ -239,7 +239,7 @@ def test_log_space_forward_backward_matches_scaled_one(case):
     )
     W = np.random.default_rng(0).normal(size=(3, 3))
     for weights in (W, W[0]):  # a batch of restarts and a single vector
-        log_pi, _ = soft_backward(mdp, _rewards(mdp, weights))
+        log_pi, _ = soft_backward(mdp, rewards(mdp, weights))
         a = posterior_from_log_policy(mdp, log_pi, obs)
         b = _log_space_posterior(mdp, log_pi, obs)
         np.testing.assert_allclose(a.features, b.features, atol=1e-12)

@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-import scipy.sparse as sp
 
 from irl import (
     MDP,
@@ -13,6 +12,7 @@ from irl import (
     maxent_irl,
     observed_log_likelihood,
     posterior,
+    sample_trajectories,
     soft_policy,
 )
 from irl.maxent import _dual_and_grad
@@ -20,22 +20,10 @@ from irl.maxent import _dual_and_grad
 from .test_irl_brute_force import random_mdp
 
 
-def sample(mdp, weights, n, rng, T=None):
-    """Sample n complete trajectories from the soft policy (T dense [S, A, S])."""
-    T = mdp.transition if T is None else T
-    T = T.toarray().reshape(mdp.n_states, mdp.n_actions, -1) if sp.issparse(T) else T
-    pi = soft_policy(mdp, weights)
-    out = []
-    for _ in range(n):
-        s = int(rng.choice(mdp.n_states, p=mdp.initial))
-        states, actions = [s], []
-        for t in range(mdp.horizon):
-            a = int(rng.choice(mdp.n_actions, p=pi[t, s]))
-            s = int(rng.choice(mdp.n_states, p=T[s, a]))
-            actions.append(a)
-            states.append(s)
-        out.append(Trajectory(states, actions))
-    return out
+def sample(mdp, weights, n, rng):
+    """Sample n complete trajectories from the soft policy, starts from ``mdp.initial``."""
+    starts = rng.choice(mdp.n_states, size=n, p=mdp.initial)
+    return sample_trajectories(mdp, soft_policy(mdp, weights), starts, rng)
 
 
 def test_dual_gradient_matches_finite_differences():

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import yourdfpy
 
-from irl.domains.sorting import BallType
+from irl.domains.sorting.vocabulary import BallType
 from sim.scene import MODEL_DIR, PINCHER_XML, SCENE_XML, build_scene
 
 LINKS = ["pan_link", "shoulder_link", "elbow_link", "wrist_link", "finger_left", "finger_right"]
@@ -74,3 +74,27 @@ def test_resting_balls_sleep():
     mujoco.mj_resetDataKeyframe(m, d, 0)
     mujoco.mj_step(m, d, nstep=1500)
     assert d.ntree_awake <= 1  # only the actuated arm stays awake
+
+
+def test_ball_and_bin_facts_come_from_arena():
+    """sim/scene.py reads the balls from arena.xml; SimConfig's bin footprint matches it."""
+    from sim.pincher_sim import SimConfig
+    from sim.scene import BALL_SPECS, BIN_FLOOR_TOP
+
+    m = mujoco.MjModel.from_xml_path(str(SCENE_XML))
+    for t, spec in BALL_SPECS.items():
+        b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"ball_{t.name.lower()}")
+        g = m.body_geomadr[b]
+        assert m.body_mass[b] == spec.mass and m.geom_size[g, 0] == spec.radius
+        assert mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_MATERIAL, m.geom_matid[g]) == spec.material
+        np.testing.assert_array_equal(m.geom_solimp[g], spec.solimp)
+        assert spec.mass > (0.006 if t.soft else 0.004) and spec.radius == 0.01
+    cfg = SimConfig()
+    for k in ("bin1", "bin2"):
+        floor = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"{k}_floor")
+        assert m.geom_pos[floor, 2] + m.geom_size[floor, 2] == BIN_FLOOR_TOP
+        body = m.geom_bodyid[floor]
+        walls = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body and g != floor]
+        inner = min(abs(m.geom_pos[g, 0]) - m.geom_size[g, 0] for g in walls
+                    if m.geom_pos[g, 0] != 0)
+        assert abs(inner - cfg.bin_half_inner) < 1e-12

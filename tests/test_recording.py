@@ -16,7 +16,7 @@ from sim.recording import (
     TIMELINE,
     body_paths,
     geom_paths,
-    trace_from_rollout,
+    poses_from_rollout,
     write_recording,
 )
 
@@ -62,7 +62,7 @@ def model():
 @pytest.fixture(scope="module")
 def trace(model):
     data = mujoco.MjData(model)
-    return trace_from_rollout(model, data, 500, ctrl_fn=lambda m, d: [0.05], every=10)
+    return poses_from_rollout(model, data, 500, ctrl_fn=lambda m, d: [0.05], every=10)
 
 
 def read_back(path):
@@ -236,9 +236,9 @@ def test_bad_input_raises(model, tmp_path, change, message):
 def test_trace_bad_arguments(model):
     data = mujoco.MjData(model)
     with pytest.raises(ValueError, match="every"):
-        trace_from_rollout(model, data, 10, every=0)
+        poses_from_rollout(model, data, 10, every=0)
     with pytest.raises(ValueError, match="n_steps"):
-        trace_from_rollout(model, data, -1)
+        poses_from_rollout(model, data, -1)
 
 
 def _quat_rotate(q_xyzw, v):

@@ -7,9 +7,9 @@ from PIL import Image
 
 from experiments.cli import main
 from experiments.replay import frame_indices, parse_size, write_frames
-from irl.domains.sorting import BallType
+from irl.domains.sorting import BallType, correct_action
 from sim.pincher_sim import PincherSim, Trace
-from sim.runner import run_ball, scripted_policy
+from sim.runner import run_ball
 
 
 def test_replay_writes_png_frames(tmp_path, capsys):
@@ -19,7 +19,7 @@ def test_replay_writes_png_frames(tmp_path, capsys):
     (frames / "notes.txt").write_text("kept")
     assert main(["replay", "--method", "em", "--seed", "0", "--balls-per-type", "1",
                  "--restarts", "2", "--out", str(tmp_path / "run.rrd"), "--frames", str(frames),
-                 "--fps", "2", "--size", "160x120"]) == 0
+                 "--fps", "2", "--size", "160x120", "--no-progress"]) == 0
     out = capsys.readouterr().out
     assert (tmp_path / "run.rrd").is_file()
     files = sorted(frames.glob("frame_*.png"))
@@ -68,7 +68,7 @@ def test_frame_indices_hold_the_latest_sample():
 def test_trace_qpos_reproduces_the_recorded_poses(tmp_path):
     sim = PincherSim()
     trace = Trace(every=10)
-    run_ball(sim, BallType.SOFT_RED, scripted_policy(), np.random.default_rng(0), trace=trace)
+    run_ball(sim, BallType.SOFT_RED, correct_action, np.random.default_rng(0), trace=trace)
     a = trace.arrays()
     n = len(a["times"])
     assert a["qpos"].shape == (n, sim.model.nq)

@@ -1,4 +1,4 @@
-"""``emirl calibrate`` (small), the shipped calibration file, the PNG view helper."""
+"""``emirl calibrate`` (small), the calibration files, the PNG view helper."""
 
 import json
 import os
@@ -6,9 +6,10 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
-from experiments import calibrate
-from irl.domains.sorting import Action, BallType
+from experiments import calibrate, calibration
+from irl.domains.sorting import ROBOT_DURATIONS, Action, BallType
 
 
 def test_wilson_interval():
@@ -20,29 +21,75 @@ def test_wilson_interval():
 def test_calibrate_small_run_schema():
     res = calibrate.calibrate(trials=3, seed=1, progress=False)
     assert res["trials"] == 3
-    assert set(res["drop"]) == {"hard", "soft"}
+    assert set(res["drop"]) == {"default", "gentle"}
     assert set(res["damage"]) == {t.name for t in BallType}
     for t in BallType:
-        for g in ("hard", "soft"):
+        for g in ("default", "gentle"):
             assert 0.0 <= res["damage"][t.name][g] <= 1.0
             if not t.soft:
                 assert res["damage"][t.name][g] == 0.0
-    assert {Action[a] for a in res["durations"]} >= {Action.GRAB_HARD, Action.MOVE_CENTER}
-    assert res["durations"]["GRAB_HARD"] == res["durations"]["GRAB_SOFT"]
+    assert {Action[a] for a in res["durations"]} >= {Action.GRAB_DEFAULT, Action.MOVE_CENTER}
+    assert res["durations"]["GRAB_DEFAULT"] == res["durations"]["GRAB_GENTLE"]
     assert calibrate.calibrate(trials=3, seed=1, progress=False)["drop"] == res["drop"]
     text = calibrate.format_report(res)
     assert "0.11" in text and "0.17" in text
+    cal = calibration.validate(json.loads(json.dumps(res)), "fresh")  # what table1 reads
+    assert cal.drop == res["drop"] and cal.durations[Action.GRAB_DEFAULT] > 0
 
 
 def test_shipped_calibration_loads():
-    data = json.loads((calibrate.DEFAULT_JSON).read_text())
+    cal = calibration.resolve(None)
+    assert cal.source == str(calibration.DEFAULT_PATH) and cal.label == "measured"
+    data = cal.raw
     assert data["trials"] >= 100
-    assert 0 < data["drop"]["hard"] < data["drop"]["soft"] < 0.5  # gentle slips more
+    assert 0 < cal.drop["default"] < cal.drop["gentle"] < 0.5  # gentle slips more
+    assert set(cal.durations) == set(Action)
     for t in BallType:
         if t.soft:
-            assert data["damage"][t.name]["hard"] > 0.9 > 0.1 > data["damage"][t.name]["soft"]
+            assert data["damage"][t.name]["default"] > 0.9 > 0.1 > data["damage"][t.name]["gentle"]
         else:
-            assert data["damage"][t.name] == {"hard": 0.0, "soft": 0.0}
+            assert data["damage"][t.name] == {"default": 0.0, "gentle": 0.0}
+
+
+def test_paper_calibration():
+    cal = calibration.resolve("paper")
+    assert cal == calibration.paper()
+    assert cal.drop == {"default": 0.11, "gentle": 0.17} and cal.durations is None
+    assert cal.label == "paper" and "(paper)" in cal.describe()
+    robot = calibration.robot_mdp(cal)
+    assert robot.n_states == calibration.robot_mdp(calibration.resolve(None)).n_states
+
+
+def test_calibration_durations_default_to_the_robot_mdp(tmp_path):
+    path = tmp_path / "c.json"
+    path.write_text(json.dumps({"drop": {"default": 0.1, "gentle": 0.2},
+                                "durations": {"release_gentle": 1.2}}))
+    cal = calibration.resolve(path)
+    assert cal.source == str(path) and cal.label == "measured"
+    assert cal.durations == {**ROBOT_DURATIONS, Action.RELEASE_GENTLE: 1.2}
+
+
+@pytest.mark.parametrize("data, message", [
+    ([], "'drop' field"),
+    ({"drop": {"hard": 0.1, "soft": 0.2}}, "keys"),  # the grasp is default / gentle
+    ({"drop": {"default": 0.1, "gentle": 1.0}}, "drop.gentle"),
+    ({"drop": {"default": True, "gentle": 0.1}}, "drop.default"),
+    ({"drop": {"default": 0.1, "gentle": 0.1}, "durations": []}, "'durations'"),
+    ({"drop": {"default": 0.1, "gentle": 0.1}, "durations": {"grab_firm": 1}}, "unknown"),
+    ({"drop": {"default": 0.1, "gentle": 0.1}, "durations": {"grab_default": -1}}, "bad"),
+])
+def test_bad_calibrations_are_value_errors(data, message):
+    with pytest.raises(ValueError, match=message):
+        calibration.validate(data, "mine.json")
+
+
+def test_calibration_file_errors(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text("{")
+    with pytest.raises(ValueError, match="not valid JSON"):
+        calibration.load(bad)
+    with pytest.raises(OSError):
+        calibration.resolve(tmp_path / "missing.json")
 
 
 def test_render_png(tmp_path):

@@ -1,10 +1,19 @@
 """Motion primitives, measured drops and damage, the runner and the dm_env wrapper."""
 
+from functools import partial
+
 import dm_env
 import numpy as np
 import pytest
 
-from irl.domains.sorting import N_TIME_BINS, Action, BallPosition, BallType, applicable_actions
+from irl.domains.sorting.vocabulary import (
+    N_TIME_BINS,
+    Action,
+    BallPosition,
+    BallType,
+    applicable_actions,
+    correct_action,
+)
 from sim.env import SortingEnv
 from sim.pincher_sim import (
     BallParams,
@@ -13,10 +22,11 @@ from sim.pincher_sim import (
     Trace,
     Variability,
 )
-from sim.runner import run_ball, run_sort, scripted_policy
+from sim.runner import run_ball
+from sim.scene import BALL_SPECS
 
-SEQ = {False: (Action.GRAB_HARD, Action.MOVE_CENTER, Action.MOVE_BIN1, Action.RELEASE_HARD),
-       True: (Action.GRAB_SOFT, Action.MOVE_CENTER, Action.MOVE_BIN1, Action.RELEASE_SOFT)}
+SEQ = {False: (Action.GRAB_DEFAULT, Action.MOVE_CENTER, Action.MOVE_BIN1, Action.RELEASE_DEFAULT),
+       True: (Action.GRAB_GENTLE, Action.MOVE_CENTER, Action.MOVE_BIN1, Action.RELEASE_GENTLE)}
 
 
 @pytest.fixture(scope="module")
@@ -30,8 +40,7 @@ def noisy():
 
 
 def params(sim, t, friction=0.7):
-    return BallParams(t, 0.0075 if t.soft else 0.005, friction, sim.pick_xy.copy(),
-                      np.zeros(4), 1.0)
+    return BallParams(t, BALL_SPECS[t].mass, friction, sim.pick_xy.copy(), np.zeros(4), 1.0)
 
 
 def carry(sim, p, gentle, bin_action=Action.MOVE_BIN1):
@@ -49,9 +58,9 @@ def carry(sim, p, gentle, bin_action=Action.MOVE_BIN1):
 def test_primitives_reach_waypoints(nominal):
     sim, cfg = nominal, nominal.config
     sim.reset_ball(params(sim, BallType.HARD_BLACK))
-    targets = {Action.GRAB_HARD: sim.pick_xy, Action.MOVE_CENTER: sim.center_xy,
+    targets = {Action.GRAB_DEFAULT: sim.pick_xy, Action.MOVE_CENTER: sim.center_xy,
                Action.MOVE_BIN2: sim.bin_xy[BallPosition.BIN2]}
-    expect = {Action.GRAB_HARD: BallPosition.TABLE, Action.MOVE_CENTER: BallPosition.CENTER,
+    expect = {Action.GRAB_DEFAULT: BallPosition.TABLE, Action.MOVE_CENTER: BallPosition.CENTER,
               Action.MOVE_BIN2: BallPosition.BIN2}
     for a, xy in targets.items():
         r = sim.execute(a)
@@ -59,18 +68,18 @@ def test_primitives_reach_waypoints(nominal):
         assert np.linalg.norm(tool - [*xy, cfg.z_carry]) < 0.003, (a, tool)
         assert r.state.ball_position == expect[a] and r.state.holding_ball
         assert 0.3 <= r.duration <= 1.5 and 0 <= r.state.time_bin < N_TIME_BINS
-    r = sim.execute(Action.RELEASE_HARD)
+    r = sim.execute(Action.RELEASE_DEFAULT)
     assert not r.state.holding_ball and r.state.ball_position == BallPosition.BIN2
     assert sim.in_bin() == BallPosition.BIN2
     # bin 1 and the gentle placement's low waypoint
     sim.reset_ball(params(sim, BallType.SOFT_RED))
-    for a in (Action.GRAB_SOFT, Action.MOVE_CENTER, Action.MOVE_BIN1):
+    for a in (Action.GRAB_GENTLE, Action.MOVE_CENTER, Action.MOVE_BIN1):
         sim.execute(a)
     xy = sim.bin_xy[BallPosition.BIN1]
     assert np.linalg.norm(sim.tool_pos - [*xy, cfg.z_carry]) < 0.003
     trace = Trace(every=1)
     sim.trace = trace
-    sim.execute(Action.RELEASE_SOFT)
+    sim.execute(Action.RELEASE_GENTLE)
     tool_body = sim.model.site_bodyid[sim.scene.tool_site]
     lowest = trace.arrays()["xpos"][:, tool_body, 2].min()
     # the wrist body sits 0.085 m above the tool point when pointing down
@@ -92,12 +101,12 @@ def test_durations_follow_the_paper(nominal):
 def test_inapplicable_action_raises(nominal):
     sim = nominal
     sim.reset_ball(params(sim, BallType.HARD_BLACK))
-    for a in (Action.MOVE_CENTER, Action.MOVE_BIN1, Action.RELEASE_HARD, Action.RELEASE_SOFT):
+    for a in (Action.MOVE_CENTER, Action.MOVE_BIN1, Action.RELEASE_DEFAULT, Action.RELEASE_GENTLE):
         with pytest.raises(ValueError, match="not applicable"):
             sim.execute(a)
-    sim.execute(Action.GRAB_HARD)
+    sim.execute(Action.GRAB_DEFAULT)
     with pytest.raises(ValueError):
-        sim.execute(Action.GRAB_SOFT)
+        sim.execute(Action.GRAB_GENTLE)
 
 
 @pytest.mark.parametrize("t", [BallType.SOFT_RED, BallType.SOFT_GREEN])
@@ -117,7 +126,7 @@ def test_hard_balls_never_damaged_and_mostly_held(noisy):
     held = 0
     for k in range(20):
         t = (BallType.HARD_BLACK, BallType.HARD_WHITE)[k % 2]
-        out = run_ball(sim, t, scripted_policy(gentle={b: False for b in BallType}), rng)
+        out = run_ball(sim, t, partial(correct_action, gentle=False), rng)
         assert not out.damaged
         held += not out.dropped
     assert held >= 15
@@ -153,29 +162,35 @@ def test_drop_is_detected_and_ends_the_ball(nominal):
 def test_trace_arrays(nominal):
     sim = nominal
     trace = Trace(every=10)
-    out = run_ball(sim, BallType.SOFT_RED, scripted_policy(), np.random.default_rng(0),
-                   trace=trace)
+    out = run_ball(sim, BallType.SOFT_RED, correct_action, np.random.default_rng(0), trace=trace)
     a = trace.arrays()
     n, nb = len(a["times"]), sim.model.nbody
     assert n > 50 and a["xpos"].shape == (n, nb, 3) and a["xquat"].shape == (n, nb, 4)
     assert a["gripper_force"].shape == (n,) and a["ball_force"].shape == (n, 1)
     assert np.allclose(np.diff(a["times"]), 10 * sim.model.opt.timestep)
     assert len(out.actions) == 4 and len(out.durations) == 4
-    assert any("GRAB_SOFT" in text for _, text in trace.events)
+    assert any("GRAB_GENTLE" in text for _, text in trace.events)
 
 
-def test_run_sort_reproducible():
+def sort(sim, seed, n_per_type=2):
+    """A small seeded sort, ball after ball on one simulator."""
+    rng = np.random.default_rng(seed)
+    types = [t for t in BallType for _ in range(n_per_type)]
+    return [run_ball(sim, types[i], correct_action, rng) for i in rng.permutation(len(types))]
+
+
+def test_sort_reproducible():
     sim = PincherSim()
-    a = run_sort(scripted_policy(), n_per_type=2, seed=3, sim=sim)
+    a = sort(sim, seed=3)
     assert np.all(sim.data.warning.number == 0) and np.all(np.isfinite(sim.data.qpos))
-    b = run_sort(scripted_policy(), n_per_type=2, seed=3)
+    b = sort(PincherSim(), seed=3)
     assert len(a) == 8
     assert sorted(o.ball_type for o in a) == sorted([t for t in BallType for _ in range(2)])
     assert [(o.sorted_bin, o.dropped, o.damaged, o.peak_force) for o in a] == \
         [(o.sorted_bin, o.dropped, o.damaged, o.peak_force) for o in b]
     for o in a:
         assert o.dropped or o.sorted_bin in (BallPosition.BIN1, BallPosition.BIN2)
-        assert o.damaged == (o.ball_type.soft and o.peak_force > 0.6)
+        assert o.damaged == (o.ball_type.soft and o.peak_force > sim.config.damage_threshold)
 
 
 def test_dm_env_episode():
@@ -186,7 +201,7 @@ def test_dm_env_episode():
     spec = env.observation_spec()
     for k, v in ts.observation.items():
         spec[k].validate(v)
-    ts = env.step(Action.RELEASE_HARD)  # not applicable: no-op
+    ts = env.step(Action.RELEASE_DEFAULT)  # not applicable: no-op
     assert ts.mid() and ts.observation["ball_position"] == BallPosition.TABLE
     for a in SEQ[False]:
         ts = env.step(int(a))

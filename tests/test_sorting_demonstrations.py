@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from irl import Trajectory
-from irl.domains import demonstrations as dio
 from irl.domains import sorting as so
 from irl.domains.sorting import Action, BallPosition
+from irl.domains.sorting import csv_format as dio
 
 
 @pytest.fixture(scope="module")
@@ -21,8 +21,8 @@ def test_human_sorts_24_balls_six_of_each(demos):
     assert np.bincount(types, minlength=5)[1:].tolist() == [6, 6, 6, 6]
     for t in demos:
         bt = so.decode(t.states[0]).ball_type
-        gentle = Action.GRAB_SOFT if bt.soft else Action.GRAB_HARD
-        release = Action.RELEASE_SOFT if bt.soft else Action.RELEASE_HARD
+        gentle = Action.GRAB_GENTLE if bt.soft else Action.GRAB_DEFAULT
+        release = Action.RELEASE_GENTLE if bt.soft else Action.RELEASE_DEFAULT
         target = Action.MOVE_BIN1 if bt in (1, 2) else Action.MOVE_BIN2
         assert t.actions == (gentle, Action.MOVE_CENTER, target, release)
         last = so.decode(t.states[-1])
@@ -66,7 +66,7 @@ def test_round_trip_unknown_entries():
     unknown_tb = frozenset(so.encode(BallPosition.TABLE, 2, True, k) for k in range(12))
     traj = Trajectory(
         [s0, unknown_tb, None, so.encode(BallPosition.BIN1, 2, True, 6), 7],
-        [frozenset({0, 1}), None, frozenset({3, 4}), Action.RELEASE_SOFT],
+        [frozenset({0, 1}), None, frozenset({3, 4}), Action.RELEASE_GENTLE],
     )
     text = dio.dumps([traj])
     assert "table,2,true,?,?" in text and "?,?,?,?,move_bin1|move_bin2" in text
@@ -134,8 +134,10 @@ def test_checks_against_the_mdp(human):
     with pytest.raises(ValueError, match="line 6"):
         dio.loads(bad, mdp=human)
     # grabbing in the center is not applicable
-    bad = GOOD.replace("0,2,center,2,true,5,move_bin1", "0,2,center,2,true,5,grab_hard")
-    with pytest.raises(ValueError, match="line 5, field 'action': 'grab_hard' is not applicable"):
+    bad = GOOD.replace("0,2,center,2,true,5,move_bin1", "0,2,center,2,true,5,grab_default")
+    with pytest.raises(
+        ValueError, match="line 5, field 'action': 'grab_default' is not applicable"
+    ):
         dio.loads(bad, mdp=human)
 
 

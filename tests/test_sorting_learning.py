@@ -85,7 +85,7 @@ def test_tables_cli_json_is_complete_and_deterministic(tmp_path, capsys):
 
 
 def test_tables_cli_learns_from_a_user_file(tmp_path, human):
-    from irl.domains import demonstrations as dio
+    from irl.domains.sorting import csv_format as dio
 
     path = tmp_path / "mine.csv"
     dio.save(path, so.hide_grasp(so.human_demonstrations(24, seed=9, mdp=human)))

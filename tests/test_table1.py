@@ -1,12 +1,15 @@
-"""Table 1 end to end (small) and the rerun replay."""
+"""Table 1 end to end (small), the ball-by-ball loop it shares, and the rerun replay."""
 
 import json
 
+import numpy as np
 import pytest
 
+from experiments import pipeline
 from experiments.cli import main
 from experiments.methods import METHODS
 from experiments.table1 import COUNTS
+from irl.domains.sorting import BallType, correct_action
 
 from .test_recording import read_back
 
@@ -15,7 +18,7 @@ from .test_recording import read_back
 def table1_json(tmp_path_factory):
     path = tmp_path_factory.mktemp("table1") / "table1.json"
     assert main(["table1", "--seeds", "1", "--balls-per-type", "2", "--workers", "1",
-                 "--restarts", "3", "--json", str(path)]) == 0
+                 "--restarts", "3", "--json", str(path), "--no-progress"]) == 0
     return json.loads(path.read_text())
 
 
@@ -39,15 +42,38 @@ def test_em_damages_fewer_soft_balls_than_maxent(table1_json):
     assert m["em"]["damaged"]["mean"] < m["maxent"]["damaged"]["mean"]
     # MaxEnt never learns the gentle grasp: it grabs every ball firmly
     (row,) = m["maxent"]["per_seed"]
-    assert all("grab_soft" not in b["actions"] for b in row["balls"])
+    assert all("grab_gentle" not in b["actions"] for b in row["balls"])
     (row,) = m["em"]["per_seed"]
-    assert all(("grab_soft" in b["actions"]) == (b["type"] in (2, 4)) for b in row["balls"])
+    assert all(("grab_gentle" in b["actions"]) == (b["type"] in (2, 4)) for b in row["balls"])
+
+
+def test_ball_sequence_holds_every_type_n_times():
+    seq = pipeline.ball_sequence(3, np.random.default_rng(0))
+    assert sorted(seq) == sorted([t for t in BallType for _ in range(3)])
+    assert seq == pipeline.ball_sequence(3, np.random.default_rng(0))
+
+
+def test_sort_balls_hook_sees_every_ball_and_changes_nothing():
+    seen = []
+    hooked = pipeline.sort_balls(correct_action, 1, seed=4, trace_every=25,
+                                 on_ball=lambda i, o, tr: seen.append((i, o, tr)))
+    assert [i for i, _, _ in seen] == [0, 1, 2, 3]
+    assert [o for _, o, _ in seen] == hooked
+    assert all(tr is not None and tr.arrays()["times"].size > 0 for _, _, tr in seen)
+    plain = pipeline.sort_balls(correct_action, 1, seed=4)
+    assert [(o.ball_type, o.sorted_bin, o.actions) for o in plain] == \
+        [(o.ball_type, o.sorted_bin, o.actions) for o in hooked]
+    counts = pipeline.score(plain)
+    assert counts["sorted"] == sum(map(pipeline.correctly_sorted, plain))
+    assert counts["damaged"] == 0 and len(counts["balls"]) == 4
+    with pytest.raises(ValueError, match="n_per_type"):
+        pipeline.sort_balls(correct_action, -1)
 
 
 def test_replay_writes_a_readable_recording(tmp_path, capsys):
     out = tmp_path / "run.rrd"
     assert main(["replay", "--method", "em", "--seed", "0", "--balls-per-type", "1",
-                 "--restarts", "2", "--out", str(out)]) == 0
+                 "--restarts", "2", "--out", str(out), "--no-progress"]) == 0
     assert "wrote" in capsys.readouterr().out
     entities, _ = read_back(out)
     assert entities["gripper/force"]["sim_time"] > 10

@@ -24,7 +24,7 @@ Features (binary, ``phi(s, a)``), in this order
     only outside the absorbing sectors; that is the same family of rewards reparametrised
     (the three features then partition the steps), but the core's box ``|w| <= 100`` then
     clips ``w_move`` and ``w_penalty`` to the same -100 and makes the penalty look as good
-    as moving: measured over 30 runs, ILE at n = 5 was 7.4 against 4.1 with this version.
+    as moving, which raises the learned policies' ILE.
 
 True weights
     :data:`TRUE_WEIGHTS` ``= [-1, 10, -10]``: the paper calls feature 1 a *cost* of movement,
@@ -61,7 +61,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from irl import MDP, Trajectory, optimal_policy, soft_policy
+from irl import MDP, Trajectory, one_hot_policy, optimal_policy, sample_trajectories, soft_policy
 
 WIDTH, HEIGHT = 4, 3
 WALL = (2, 2)
@@ -172,10 +172,7 @@ def expert_policy(mdp: MDP, expert: str = "hard", weights=TRUE_WEIGHTS) -> np.nd
     """The fugitive's policy as ``[H, S, A]`` probabilities: hard-optimal or soft-optimal."""
     w = np.asarray(weights, dtype=float)
     if expert == "hard":
-        pi = np.zeros((mdp.horizon, mdp.n_states, mdp.n_actions))
-        det = optimal_policy(mdp, w)
-        np.put_along_axis(pi, det[..., None], 1.0, axis=2)
-        return pi
+        return one_hot_policy(optimal_policy(mdp, w), mdp.n_actions)
     if expert == "soft":
         return soft_policy(mdp, w)
     raise ValueError(f"expert must be 'hard' or 'soft', got {expert!r}")
@@ -186,30 +183,19 @@ def sample_paths(
 ) -> tuple[np.ndarray, np.ndarray]:
     """``n`` complete paths: states ``[n, H+1]`` and actions ``[n, H]`` (int arrays).
 
-    Starts are uniform over the non-absorbing sectors; actions follow ``policy [H, S, A]``
-    (as :func:`expert_policy` gives it) and moves follow ``mdp``'s transitions.
+    Starts are uniform over the non-absorbing sectors (drawn first, all at once); then
+    :func:`irl.sample_trajectories` rolls out ``policy [H, S, A]`` (as :func:`expert_policy`
+    gives it) with ``mdp``'s transitions.
     """
     H, S, A = mdp.horizon, mdp.n_states, mdp.n_actions
     policy = np.asarray(policy, dtype=float)
     if policy.shape != (H, S, A):
         raise ValueError(f"policy must have shape [H, S, A]=({H}, {S}, {A}), got {policy.shape}")
-    transition = mdp.transition
-    if mdp.sparse:
-        transition = transition.toarray().reshape(S, A, S)
-    states = np.empty((n, H + 1), dtype=np.int64)
-    actions = np.empty((n, H), dtype=np.int64)
-    states[:, 0] = rng.choice(np.array(NON_ABSORBING), size=n)
-    for t in range(H):
-        p = policy[t, states[:, t]]
-        actions[:, t] = _categorical(p, rng)
-        states[:, t + 1] = _categorical(transition[states[:, t], actions[:, t]], rng)
+    starts = rng.choice(np.array(NON_ABSORBING), size=n)
+    paths = sample_trajectories(mdp, policy, starts, rng)
+    states = np.array([p.states for p in paths], dtype=np.int64).reshape(n, H + 1)
+    actions = np.array([p.actions for p in paths], dtype=np.int64).reshape(n, H)
     return states, actions
-
-
-def _categorical(p: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    c = np.cumsum(p, axis=1)
-    u = rng.random(len(p)) * c[:, -1]
-    return np.minimum((u[:, None] >= c).sum(axis=1), p.shape[1] - 1)
 
 
 def observe(states: Iterable[int], actions: Iterable[int], hidden: frozenset[int]) -> Trajectory:

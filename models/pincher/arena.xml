@@ -28,15 +28,31 @@
       </default>
     </default>
     <!-- balls, 20 mm diameter (the gripper opens to 31 mm). Hard: stiff contact; soft clay:
-         softer solimp (more penetration at the same force, no extra slip, see README) -->
+         softer solimp (more penetration at the same force, no extra slip, see README).
+         One class per ball type, ball_<type>, the one home of its radius, mass and colour;
+         sim/scene.py reads them from here. -->
     <default class="ball">
       <geom type="sphere" size="0.010" condim="4" friction="0.7 0.005 0.0001" solref="0.004 1"
             contype="1" conaffinity="1"/>
       <default class="ball_hard">
-        <geom solimp="0.9 0.95 0.001 0.5 2"/>
+        <!-- solid plastic ball, ~5 g -->
+        <geom solimp="0.9 0.95 0.001 0.5 2" mass="0.005"/>
+        <default class="ball_hard_black">
+          <geom material="black"/>
+        </default>
+        <default class="ball_hard_white">
+          <geom material="white"/>
+        </default>
       </default>
       <default class="ball_soft">
-        <geom solimp="0.7 0.95 0.002 0.5 2"/>
+        <!-- clay, ~1.8 g/cm^3 -> 7.5 g -->
+        <geom solimp="0.7 0.95 0.002 0.5 2" mass="0.0075"/>
+        <default class="ball_soft_red">
+          <geom material="red"/>
+        </default>
+        <default class="ball_soft_green">
+          <geom material="green"/>
+        </default>
       </default>
     </default>
   </default>

@@ -30,8 +30,8 @@
              conaffinity 3, never with balls or each other -->
         <geom group="3" contype="2" conaffinity="0" density="0"/>
         <default class="finger_pad">
-          <!-- sim-facts: condim 4, friction 1 0.005 0.0001, solref 0.004 1; the ball's own
-               friction wins (MuJoCo takes the max), so the pad is given a low one -->
+          <!-- condim 4 (torsional friction), solref 0.004 1 (stiff, critically damped); the
+               ball's own friction wins (MuJoCo takes the max), so the pad's is low -->
           <geom type="box" size="0.004 0.0015 0.007" contype="1" conaffinity="1" condim="4"
                 friction="0.1 0.005 0.0001" solref="0.004 1" material="pad" group="3"/>
         </default>

@@ -11,19 +11,19 @@
   <worldbody>
     <body name="ball_hard_black" pos="0.20 -0.13 0.010">
       <freejoint/>
-      <geom class="ball_hard" material="black" mass="0.005"/>
+      <geom class="ball_hard_black"/>
     </body>
     <body name="ball_soft_red" pos="0.23 -0.10 0.010">
       <freejoint/>
-      <geom class="ball_soft" material="red" mass="0.0075"/>
+      <geom class="ball_soft_red"/>
     </body>
     <body name="ball_hard_white" pos="0.23 -0.06 0.010">
       <freejoint/>
-      <geom class="ball_hard" material="white" mass="0.005"/>
+      <geom class="ball_hard_white"/>
     </body>
     <body name="ball_soft_green" pos="0.20 -0.03 0.010">
       <freejoint/>
-      <geom class="ball_soft" material="green" mass="0.0075"/>
+      <geom class="ball_soft_green"/>
     </body>
   </worldbody>
 </mujoco>

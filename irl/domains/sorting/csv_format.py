@@ -22,10 +22,13 @@ ball_type       1 (hard black), 2 (soft red), 3 (hard white), 4 (soft green) or 
 holding         ``true``/``false`` (also ``1``/``0``) or ``?``
 time_bin        0..11, the bin of the previous action's duration (see
                 :func:`irl.domains.sorting.time_bin`; 0 on the first row) or ``?``
-action          ``grab_hard``, ``grab_soft``, ``move_center``, ``move_bin1``, ``move_bin2``,
-                ``release_hard``, ``release_soft``; ``grab`` / ``release`` when the force
+action          ``grab_default``, ``grab_gentle``, ``move_center``, ``move_bin1``, ``move_bin2``,
+                ``release_default``, ``release_gentle``; ``grab`` / ``release`` when the force
                 is hidden (either one); ``a|b|...`` for "one of these"; ``?`` unknown;
-                empty on the last row of an episode only
+                empty on the last row of an episode only (the older names
+                ``grab_hard``, ``grab_soft``, ``release_hard``, ``release_soft`` are read
+                as ``grab_default``, ``grab_gentle``, ``release_default``,
+                ``release_gentle``)
 =============== ==========================================================================
 
 A ``?`` in a state column means that factor was not observed: the state becomes the set
@@ -54,16 +57,15 @@ import numpy as np
 import scipy.sparse
 
 from irl import Trajectory
-from irl.domains.sorting import (
+
+from .encoding import N_STATES, decode, encode
+from .vocabulary import (
     GRAB_ACTIONS,
-    N_STATES,
     N_TIME_BINS,
     RELEASE_ACTIONS,
     Action,
     BallPosition,
     BallType,
-    decode,
-    encode,
 )
 
 FORMAT_LINE = "# emirl sorting demonstrations, format 1"
@@ -73,6 +75,13 @@ _POSITION_NAMES = {p: p.name.lower() for p in BallPosition}
 _POSITION_BY_NAME = {v: k for k, v in _POSITION_NAMES.items()}
 _ACTION_NAMES = {a: a.name.lower() for a in Action}
 _ACTION_BY_NAME = {v: k for k, v in _ACTION_NAMES.items()}
+#: Names of format 1 files written before the grasp was named default/gentle (read only).
+_LEGACY_ACTION_NAMES = {
+    "grab_hard": Action.GRAB_DEFAULT,
+    "grab_soft": Action.GRAB_GENTLE,
+    "release_hard": Action.RELEASE_DEFAULT,
+    "release_soft": Action.RELEASE_GENTLE,
+}
 _ACTION_ALIASES = {"grab": GRAB_ACTIONS, "release": RELEASE_ACTIONS}
 
 
@@ -210,6 +219,8 @@ def _parse_action(text: str):
             members.update(int(a) for a in _ACTION_ALIASES[part])
         elif part in _ACTION_BY_NAME:
             members.add(int(_ACTION_BY_NAME[part]))
+        elif part in _LEGACY_ACTION_NAMES:
+            members.add(int(_LEGACY_ACTION_NAMES[part]))
         else:
             names = sorted(_ACTION_BY_NAME) + sorted(_ACTION_ALIASES) + ["?"]
             raise ValueError(f"unknown action {part!r} (expected one of {names})")

@@ -1,0 +1,118 @@
+"""The robot's calibration: drop rates and primitive durations of the robot MDP, in one place.
+
+A calibration is what ``emirl calibrate --json`` writes (the shipped one,
+:data:`DEFAULT_PATH`, was measured on the simulated Pincher) or the paper's robot MDP
+(:func:`paper`: drop 0.11 with the default grasp, 0.17 with the gentle one, the durations of
+:data:`irl.domains.sorting.ROBOT_DURATIONS`). The file layout::
+
+    {"drop": {"default": p, "gentle": p},             # required: P(drop | grasp)
+     "durations": {"GRAB_DEFAULT": seconds, ...},     # optional, per Action name
+     ...}                                             # anything else is kept in ``raw``
+
+The commands that build the robot MDP (``table1``, ``tables``, ``replay``) take the option
+``--calibration PATH|paper`` (default: the shipped file), read through :func:`resolve`.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from irl.domains.sorting import GRASPS, ROBOT_DURATIONS, Action
+
+DEFAULT_PATH = Path(__file__).resolve().parent / "data" / "calibration.json"
+PAPER = "paper"
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Drop rates ``{"default": p, "gentle": p}``, durations ``{Action: s}`` (None: the robot
+    MDP's own), where they came from (``"paper"`` or the file's path) and the whole file."""
+
+    drop: dict[str, float]
+    durations: dict[Action, float] | None
+    source: str
+    raw: dict
+
+    @property
+    def label(self) -> str:
+        """``"paper"`` or ``"measured"``."""
+        return PAPER if self.source == PAPER else "measured"
+
+    def describe(self) -> str:
+        """One line for a command's header."""
+        return (f"robot MDP drop rates ({self.label}): default grasp {self.drop['default']:.3f}, "
+                f"gentle grasp {self.drop['gentle']:.3f}")
+
+
+def _probability(value) -> bool:
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and 0.0 <= value < 1.0
+
+
+def validate(data, source: str) -> Calibration:
+    """Check a parsed calibration (see the module docstring); ValueError naming ``source``."""
+    if not isinstance(data, dict) or "drop" not in data:
+        raise ValueError(f"{source}: expected an object with a 'drop' field")
+    drop = data["drop"]
+    if not isinstance(drop, dict) or set(drop) != set(GRASPS):
+        raise ValueError(f"{source}: field 'drop' must have the keys {list(GRASPS)} (the grasp), "
+                         f"got {drop!r}")
+    for grasp, p in drop.items():
+        if not _probability(p):
+            raise ValueError(f"{source}: field 'drop.{grasp}' must be a probability in [0, 1), "
+                             f"got {p!r}")
+    durations = None
+    if "durations" in data:
+        if not isinstance(data["durations"], dict):
+            raise ValueError(f"{source}: field 'durations' must be an object")
+        durations = dict(ROBOT_DURATIONS)
+        for name, sec in data["durations"].items():
+            try:
+                action = Action[str(name).upper()]
+            except KeyError:
+                raise ValueError(f"{source}: field 'durations': unknown action {name!r}") from None
+            if isinstance(sec, bool) or not isinstance(sec, (int, float)) or sec < 0:
+                raise ValueError(f"{source}: field 'durations.{name}': bad duration {sec!r}")
+            durations[action] = float(sec)
+    return Calibration({g: float(drop[g]) for g in GRASPS}, durations, source, data)
+
+
+def load(path: str | Path) -> Calibration:
+    """Read and validate a calibration JSON file."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: not valid JSON ({exc})") from exc
+    return validate(data, str(path))
+
+
+def paper() -> Calibration:
+    """The paper's robot MDP (Sec. 4.1): drop 0.11 (default grasp) and 0.17 (gentle)."""
+    drop = {"default": 0.11, "gentle": 0.17}
+    return Calibration(drop, None, PAPER, {"drop": dict(drop)})
+
+
+def resolve(option: str | Path | None) -> Calibration:
+    """The value of ``--calibration``: None = the shipped file, ``"paper"``, or a path."""
+    if option is None:
+        return load(DEFAULT_PATH)
+    if str(option) == PAPER:
+        return paper()
+    return load(option)
+
+
+def add_argument(parser) -> None:
+    """The ``--calibration PATH|paper`` option, the same on every command that uses it."""
+    parser.add_argument(
+        "--calibration", default=None, metavar="PATH|paper",
+        help="robot MDP drop rates and durations: a JSON from `emirl calibrate --json`, or "
+             "'paper' for the paper's 0.11 / 0.17 (default: the shipped measured file)")
+
+
+def robot_mdp(cal: Calibration, **kwargs):
+    """The robot MDP built from ``cal``'s drop rates (and durations, when it has them)."""
+    from irl.domains.sorting import robot_mdp as build
+
+    return build(drop=dict(cal.drop), durations=cal.durations, **kwargs)
