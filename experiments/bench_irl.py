@@ -1,25 +1,44 @@
-"""Benchmark of the tabular core (not a test): planning passes and E-steps on gridworlds.
+"""Benchmark of the tabular core (not a test): planning passes, E-steps, two EM calls.
 
-``emirl bench irl`` times, on square gridworlds with 4 actions:
+``emirl bench irl`` prints, in one run:
 
-* one soft backward pass plus one forward (occupancy) pass, ``H = 100``, with
-  sparse transitions and, where they fit in memory, dense ones;
-* the same pass written the textbook way (``[S, A]`` layout, dense einsum,
-  reductions over the short last axis) as a side-by-side reference;
-* one E-step (:func:`irl.posterior`) over 50 trajectories with half the steps hidden.
+* one soft backward plus one forward (occupancy) pass, ``H = 100``, on square gridworlds
+  with 4 actions: ours (compiled kernels over sparse transitions), our numpy recursion on
+  the same sparse matrix, and the textbook dense implementation (``[S, A]`` layout, dense
+  einsum) where its ``[S, A, S]`` array fits in memory; and a roofline of ours (bytes per
+  step at the bandwidth measured in the run, gathers and exps at the kernels' throughput);
+* one E-step (:func:`irl.posterior`) over 50 trajectories with every other step hidden:
+  ours beside the textbook scaled forward-backward over the whole chain (numpy, sparse);
+* one Hidden Data EM call on the sorting domain with 20 000 demonstrated balls (100 000
+  steps, grasp hidden, 10 restarts), in a subprocess: wall time and peak RSS;
+* one EM call on the UAV grid (random 3x3 windows, N = 25, 10 restarts);
+* the kernels' compilation on a first call (empty numba cache) against a cached start.
 """
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+import tempfile
 import time
 
 import numpy as np
 import scipy.sparse as sp
 
+from experiments import options
 from irl import MDP, Trajectory, posterior
-from irl.planning import forward_occupancy, rewards, soft_backward
+from irl.planning import (
+    forward_occupancy,
+    forward_occupancy_numpy,
+    rewards,
+    soft_backward_numpy,
+    soft_backward_probs,
+)
+from irl.trajectory import as_observations
 
-DENSE_LIMIT = 1_000  # states; a dense [S, A, S] grid of 10 000 states needs 3.2 GB
+DENSE_LIMIT = 1_100  # states; a dense [S, A, S] grid of 10 000 states needs 3.2 GB
+ESTEP_LIMIT = 10_000  # states; dense evidence of 50 x 51 steps at 10^5 states needs 2 GB
 
 
 def gridworld(n_states: int, horizon: int, n_features: int = 8, dense: bool = False, seed=0):
@@ -78,8 +97,40 @@ def best_time(fn, repeat: int = 5, budget: float = 10.0) -> float:
 
 
 def one_pass(mdp: MDP, w) -> None:
-    log_pi, _ = soft_backward(mdp, rewards(mdp, w))
-    forward_occupancy(mdp, np.exp(log_pi), mdp.initial)
+    """Ours: soft backward + forward occupancy (the compiled kernels on sparse transitions)."""
+    pi, _ = soft_backward_probs(mdp, rewards(mdp, w))
+    forward_occupancy(mdp, pi, mdp.initial)
+
+
+def numpy_pass(mdp: MDP, w) -> None:
+    """The same pass in numpy (per-step sparse products, action-major arrays)."""
+    log_pi, _ = soft_backward_numpy(mdp, rewards(mdp, w))
+    forward_occupancy_numpy(mdp, np.exp(log_pi), mdp.initial)
+
+
+def textbook_estep(mdp: MDP, w, trajectories) -> np.ndarray:
+    """Reference E-step: scaled forward-backward over the whole chain of every trajectory,
+    numpy (dense ``[A, S, N]`` messages, sparse transitions); mean posterior counts ``[K]``."""
+    obs = as_observations(mdp, trajectories)
+    H, A, S, N = mdp.horizon, mdp.n_actions, mdp.n_states, obs.n_trajectories
+    log_pi, _ = soft_backward_numpy(mdp, rewards(mdp, w))
+    pi = np.exp(np.maximum(log_pi, -690.0))[:, :, :, None]  # [H, A, S, 1]
+    Es, Ga = obs.state_ev, obs.action_ev[:, :, None, :]
+    alpha = np.empty((H + 1, S, N))
+    a0 = mdp.initial[:, None] * Es[0]
+    alpha[0] = a0 / a0.sum(axis=0)
+    for t in range(H):
+        nxt = mdp.push_forward(pi[t] * Ga[t] * alpha[t][None]) * Es[t + 1]
+        alpha[t + 1] = nxt / nxt.sum(axis=0)
+    occ = np.zeros((A, S))
+    beta = np.ones((S, N))
+    for t in range(H - 1, -1, -1):
+        X = mdp.expect_next(Es[t + 1] * beta) * pi[t] * Ga[t]
+        beta = X.sum(axis=0)
+        z = (alpha[t] * beta).sum(axis=0)
+        occ += np.einsum("asn,sn->as", X, alpha[t] / z)
+        beta /= beta.max(axis=0)
+    return (occ / N).reshape(A * S) @ mdp.features_flat
 
 
 def half_hidden(mdp: MDP, n: int, seed: int = 0) -> list[Trajectory]:
@@ -106,40 +157,171 @@ def half_hidden(mdp: MDP, n: int, seed: int = 0) -> list[Trajectory]:
     return out
 
 
-def add_arguments(parser) -> None:
-    parser.add_argument(
-        "--sizes", type=int, nargs="+", default=[100, 1_000, 10_000, 100_000], help="state counts"
+def roofline(mdp: MDP, w, measured: float) -> str:
+    """What one pass (:func:`one_pass`) must cost on this machine: its bytes at the streaming
+    bandwidth measured here (numpy ``a + b``, arrays the size of one step's data), and its
+    gathered multiply-adds and exps at the throughput the kernels reach on cache-resident
+    data, against ``measured`` (s)."""
+    from irl import _kernels
+    from irl.planning import ell_arrays
+
+    ell = ell_arrays(mdp)
+    if ell is None:
+        return "  (transitions not in ELL form: no roofline)"
+    H, A, S = mdp.horizon, mdp.n_actions, mdp.n_states
+    (idx, dat, W), (idx_t, dat_t, W_t), _ = ell
+    # bytes per step: the matrix sweep (int32 + float64 per slot) of each pass, the policy
+    # written then read, and the [A*S] work arrays (q; x, occupancy) read and written
+    slots = W * A * S + W_t * S  # gathered multiply-adds per step, both passes
+    step = 12 * slots + 8 * A * S * (2 + 2 + 4)
+    n = max(step // 24, 1 << 12)
+    rng = np.random.default_rng(0)
+    a, b, c = rng.random(n), rng.random(n), np.empty(n)
+    bandwidth = 3 * 8 * n / best_time(lambda: np.add(a, b, out=c), 20)
+    # compute: the gather throughput and the softmax (exp, log) throughput on a cached slice
+    m = min(A * S, 4096)
+    x, out = rng.random(S), np.empty(m)
+    isl = np.ascontiguousarray(idx.reshape(W, -1)[:, :m].ravel())
+    dsl = np.ascontiguousarray(dat.reshape(W, -1)[:, :m].ravel())
+    base = np.zeros(m)
+    reps = 200
+    gather = best_time(lambda: [_kernels._ell_product(isl, dsl, W, x, base, out)
+                                for _ in range(reps)], 5) / (reps * W * m)  # fmt: skip
+    q = -5 * rng.random(m)
+    k = m // A
+    pi, V, s1, s2 = np.empty(m), np.empty(k), np.empty(k), np.empty(k)
+    soft = best_time(lambda: [_kernels.softmax_step(q, A, k, pi, V, pi, s1, s2, False)
+                              for _ in range(reps)], 5) / (reps * m)  # fmt: skip
+    t_mem = H * step / bandwidth
+    t_cpu = H * (slots * gather + A * S * soft)
+    return (
+        f"  per step {step / 2**20:.1f} MiB at {bandwidth / 1e9:.1f} GB/s -> {t_mem * 1e3:.1f} ms;"
+        f" {slots} gathered mult-adds at {gather * 1e9:.2f} ns and {A * S} "
+        f"softmax entries at {soft * 1e9:.2f} ns -> {t_cpu * 1e3:.1f} ms; bound "
+        f"{max(t_mem, t_cpu) * 1e3:.1f} ms, measured {measured * 1e3:.1f} ms"
     )
-    parser.add_argument("--horizon", type=int, default=100, help="H of the planning passes")
-    parser.add_argument("--estep-horizon", type=int, default=50, help="H of the E-step")
-    parser.add_argument("--trajectories", type=int, default=50, help="trajectories per E-step")
+
+
+def add_arguments(parser) -> None:
+    positive = options.positive_int
+    parser.add_argument(
+        "--sizes", type=positive, nargs="+", default=[100, 1_000, 10_000, 100_000],
+        help="state counts",
+    )  # fmt: skip
+    parser.add_argument("--horizon", type=positive, default=100, help="H of the planning passes")
+    parser.add_argument("--estep-horizon", type=positive, default=50, help="H of the E-step")
+    parser.add_argument("--trajectories", type=positive, default=50, help="trajectories per E-step")
+    parser.add_argument(
+        "--sorting-balls", type=options.integer(low=0), default=20_000,
+        help="balls of the sorting EM (0 skips)",
+    )  # fmt: skip
+
+
+_SORTING_EM = """
+import time, sys
+from irl import hidden_data_em
+from irl.domains.sorting.human import hide_grasp, human_demonstrations
+from irl.domains.sorting.mdps import human_mdp
+mdp = human_mdp()
+demos = hide_grasp(human_demonstrations({balls}, seed=0, mdp=mdp))
+t = time.perf_counter()
+r = hidden_data_em(mdp, demos, restarts=10, seed=0)
+print(time.perf_counter() - t, r.iterations)
+try:  # this process's own high-water mark (ru_maxrss also counts the parent's, from the fork)
+    print([int(x.split()[1]) for x in open("/proc/self/status") if x.startswith("VmHWM")][0])
+except OSError:
+    import resource
+    print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+"""
+
+_FIRST_CALL = """
+import time
+t = time.perf_counter()
+import numpy as np
+from experiments.bench_irl import gridworld, half_hidden
+from irl import posterior, hidden_data_em
+mdp = gridworld(100, 10)
+trajs = half_hidden(mdp, 5)
+t0 = time.perf_counter()
+posterior(mdp, np.linspace(-1, 1, 8), trajs)
+posterior(mdp, np.ones((2, 8)), trajs)
+hidden_data_em(mdp, trajs, restarts=2, max_iter=2)
+print(t0 - t, time.perf_counter() - t0)
+"""
+
+
+def _child(code: str, env=None) -> list[float]:
+    """Run ``code`` in a fresh interpreter; the numbers it prints."""
+    out = subprocess.run(
+        [sys.executable, "-c", code], stdout=subprocess.PIPE, env=env, text=True, check=True
+    ).stdout
+    return [float(x) for x in out.split()]
 
 
 def run(args) -> int:
     w = np.linspace(-1, 1, 8)
-    print(f"one soft backward + forward pass, 4 actions, H = {args.horizon}, K = 8")
-    print(f"{'states':>8} {'sparse ms':>10} {'dense ms':>10} {'textbook ms':>12} {'speed-up':>9}")
+    sorting = None
+    if args.sorting_balls:  # first, while this process is small (the child starts as its copy)
+        sorting = _child(_SORTING_EM.format(balls=args.sorting_balls))
+    fmt = lambda t: f"{t * 1e3:10.2f}" if t is not None else f"{'-':>10}"  # noqa: E731
+    print(f"one soft backward + forward pass, 4 actions, H = {args.horizon}, K = 8 (best of 5)")
+    print(f"textbook: dense [S, A, S] einsum, only up to {DENSE_LIMIT} states (10^4 needs 3.2 GB)")
+    head = f"{'states':>8} {'ours ms':>10} {'numpy ms':>10} {'textbook ms':>12}"
+    print(f"{head} {'textbook/ours':>14}")
+    lines = []
     for n in args.sizes:
         mdp = gridworld(n, args.horizon)
-        t_sparse = best_time(lambda m=mdp: one_pass(m, w))
-        t_dense = t_ref = None
+        one_pass(mdp, w)  # compile (or load the cache) outside the timing
+        t_ours = best_time(lambda m=mdp: one_pass(m, w))
+        t_np = best_time(lambda m=mdp: numpy_pass(m, w))
+        t_ref = None
         if n <= DENSE_LIMIT:
             dense = gridworld(n, args.horizon, dense=True)
-            t_dense = best_time(lambda m=dense: one_pass(m, w))
             T = dense.transition
             t_ref = best_time(
                 lambda m=dense, T=T: textbook_pass(T, m.features, w, m.initial, m.horizon)
             )
-        fmt = lambda t: f"{t * 1e3:10.2f}" if t is not None else f"{'-':>10}"  # noqa: E731
-        ratio = f"{t_ref / t_sparse:8.1f}x" if t_ref else f"{'-':>9}"
-        print(f"{mdp.n_states:>8} {fmt(t_sparse)} {fmt(t_dense)} {fmt(t_ref):>12} {ratio}")
+        ratio = f"{t_ref / t_ours:13.1f}x" if t_ref else f"{'-':>14}"
+        print(f"{mdp.n_states:>8} {fmt(t_ours)} {fmt(t_np)} {fmt(t_ref):>12} {ratio}")
+        lines.append(f"{mdp.n_states:>8}:" + roofline(mdp, w, t_ours)[1:])
+    print("\nroofline of ours (the larger of memory and compute time bounds a pass):")
+    print("\n".join(lines))
 
     H = args.estep_horizon
-    print(f"\nE-step: {args.trajectories} trajectories, every other step hidden, H = {H}")
-    print(f"{'states':>8} {'ms':>10}")
-    for n in [s for s in args.sizes if s <= 10_000]:
+    print(
+        f"\nE-step: {args.trajectories} trajectories, every other step hidden, H = {H} "
+        f"(up to {ESTEP_LIMIT} states: the evidence arrays are dense [H+1, S, N])"
+    )
+    print(f"{'states':>8} {'ours ms':>10} {'textbook ms':>12} {'textbook/ours':>14}")
+    for n in [s for s in args.sizes if s <= ESTEP_LIMIT]:
         mdp = gridworld(n, H)
         trajs = half_hidden(mdp, args.trajectories)
         t = best_time(lambda m=mdp, tr=trajs: posterior(m, w, tr))
-        print(f"{mdp.n_states:>8} {t * 1e3:10.2f}")
+        t_ref = best_time(lambda m=mdp, tr=trajs: textbook_estep(m, w, tr))
+        print(f"{mdp.n_states:>8} {fmt(t)} {fmt(t_ref):>12} {t_ref / t:13.1f}x")
+
+    if sorting:
+        secs, iters, peak_kb = sorting
+        print(
+            f"\nsorting EM, {args.sorting_balls} balls ({5 * args.sorting_balls} steps, grasp "
+            f"hidden), 10 restarts: {secs:.2f} s, {int(iters)} iterations; peak RSS of the "
+            f"whole process {peak_kb / 1024:.0f} MB"
+        )
+
+    from irl import hidden_data_em
+    from irl.domains import uav
+
+    mdp = uav.make_mdp()
+    trajs = uav.demonstrations(25, "random", seed=0)[0]
+    t = best_time(lambda: hidden_data_em(mdp, trajs, restarts=10, seed=0))
+    print(f"\nUAV EM call, random 3x3 windows, N = 25, 10 restarts: {t * 1e3:.1f} ms")
+
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        imp, first = _child(_FIRST_CALL, env)
+        imp2, cached = _child(_FIRST_CALL, env)
+    print(
+        f"\nfirst calls in a fresh process (import {imp:.2f} s): {first:.2f} s with an empty "
+        f"numba cache (compilation), {cached:.2f} s from the cache (import {imp2:.2f} s)"
+    )
     return 0

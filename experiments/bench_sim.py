@@ -13,10 +13,13 @@ from __future__ import annotations
 import argparse
 import time
 
+from experiments import options
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--repeats", type=int, default=3, help="best of N (default 3)")
+    parser.add_argument("--seed", type=options.seed, default=0, help="seed (default 0)")
+    parser.add_argument("--repeats", type=options.positive_int, default=3,
+                        help="best of N (default 3)")
 
 
 def _sort_once(sim, policy, seed: int):

@@ -7,6 +7,9 @@ A calibration is what ``emirl calibrate --json`` writes (the shipped one,
 
     {"drop": {"default": p, "gentle": p},             # required: P(drop | grasp)
      "durations": {"GRAB_DEFAULT": seconds, ...},     # optional, per Action name
+     "damage": {"<BALL_TYPE>": {"default": p, "gentle": p}},   # optional, checked
+     "by_type": {"<BALL_TYPE>": {"default"|"gentle":           # optional, checked
+                 {"drop": p, "damage": p, "trials": n}}},
      ...}                                             # anything else is kept in ``raw``
 
 The commands that build the robot MDP (``table1``, ``tables``, ``replay``) take the option
@@ -50,6 +53,46 @@ def _probability(value) -> bool:
     return not isinstance(value, bool) and isinstance(value, (int, float)) and 0.0 <= value < 1.0
 
 
+def _rate(value) -> bool:
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and 0.0 <= value <= 1.0
+
+
+def _check_per_type(data: dict, source: str) -> None:
+    """The optional per-ball-type fields ``damage`` and ``by_type`` (see the module
+    docstring): ValueError naming the field that is wrong."""
+    from irl.domains.sorting import BallType
+
+    names = {t.name for t in BallType}
+    for key in ("damage", "by_type"):
+        if key not in data:
+            continue
+        per = data[key]
+        if not isinstance(per, dict) or not set(per) <= names:
+            raise ValueError(f"{source}: field '{key}' must map ball types {sorted(names)} to "
+                             f"grasps, got {per!r}"[:300])
+        for t, grasps in per.items():
+            if not isinstance(grasps, dict) or set(grasps) != set(GRASPS):
+                raise ValueError(f"{source}: field '{key}.{t}' must have the keys "
+                                 f"{list(GRASPS)}, got {grasps!r}"[:300])
+            for g, v in grasps.items():
+                where = f"{key}.{t}.{g}"
+                if key == "damage":
+                    if not _rate(v):
+                        raise ValueError(f"{source}: field '{where}' must be a rate in [0, 1], "
+                                         f"got {v!r}")
+                    continue
+                if not isinstance(v, dict):
+                    raise ValueError(f"{source}: field '{where}' must be an object")
+                for k in ("drop", "damage"):
+                    if k in v and not _rate(v[k]):
+                        raise ValueError(f"{source}: field '{where}.{k}' must be a rate in "
+                                         f"[0, 1], got {v[k]!r}")
+                n = v.get("trials", 1)
+                if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+                    raise ValueError(f"{source}: field '{where}.trials' must be a positive "
+                                     f"integer, got {n!r}")
+
+
 def validate(data, source: str) -> Calibration:
     """Check a parsed calibration (see the module docstring); ValueError naming ``source``."""
     if not isinstance(data, dict) or "drop" not in data:
@@ -62,6 +105,7 @@ def validate(data, source: str) -> Calibration:
         if not _probability(p):
             raise ValueError(f"{source}: field 'drop.{grasp}' must be a probability in [0, 1), "
                              f"got {p!r}")
+    _check_per_type(data, source)
     durations = None
     if "durations" in data:
         if not isinstance(data["durations"], dict):

@@ -13,6 +13,8 @@ import importlib
 import os
 import sys
 
+from experiments import options
+
 # The core's matrices are small: BLAS threads only contend with each other and with the
 # worker processes, and make the learners slower, not faster. Read by OpenBLAS when numpy
 # loads, so it must be set before any import of it.
@@ -71,8 +73,41 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+#: Exit status after Ctrl-C (128 + SIGINT), as a shell reports a command killed by it.
+INTERRUPTED = 130
+
+
+def _name(argv: list[str]) -> str:
+    """``"emirl table1"``, ``"emirl bench irl"``: the command as typed, for one-line messages."""
+    words = argv[:2] if argv[:1] == ["bench"] else argv[:1]
+    return " ".join(["emirl", *(w for w in words if not w.startswith("-"))])
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; return its exit status: 0, 2 for bad input (options are checked when
+    parsed, before any work), 130 after Ctrl-C (one line, no traceback)."""
     argv = sys.argv[1:] if argv is None else list(argv)
+    try:
+        return _main(argv)
+    except SystemExit as exc:  # argparse: --help (0) or a bad option (2, message printed)
+        return exc.code if isinstance(exc.code, int) else 2
+    except KeyboardInterrupt:
+        newline = "\n" if sys.stderr.isatty() else ""  # after the terminal's "^C"
+        print(f"{newline}{_name(argv)}: interrupted", file=sys.stderr)
+        return INTERRUPTED
+
+
+def _chosen(parser: argparse.ArgumentParser, args) -> argparse.ArgumentParser:
+    """The parser of the subcommand that ``args`` came from."""
+    for dest in ("command", "target"):
+        sub = next((a for a in parser._actions if a.dest == dest), None)
+        if sub is None or getattr(args, dest, None) is None:
+            break
+        parser = sub.choices[getattr(args, dest)]
+    return parser
+
+
+def _main(argv: list[str]) -> int:
     parser = build_parser(argv)
     args = parser.parse_args(argv)
     if args.command is None:
@@ -82,11 +117,12 @@ def main(argv: list[str] | None = None) -> int:
         parser.parse_args(["bench", "--help"])
     if getattr(args, "_missing", False):
         parser.error(f"subcommand '{args.command}' is not available in this build")
+    options.distinct_outputs(_chosen(parser, args), args)
     module = importlib.import_module(args._module)
     try:
         return int(module.run(args) or 0)
     except (ValueError, OSError) as exc:  # bad input (arguments, files): say what, not where
-        print(f"emirl {args.command}: error: {exc}", file=sys.stderr)
+        print(f"{_name(argv)}: error: {exc}", file=sys.stderr)
         return 2
 
 

@@ -24,9 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments import calibration
+from experiments import calibration, options
+from experiments.io import atomic_path
 from experiments.methods import METHODS
-from experiments.pipeline import correctly_sorted, learn_weights, score, sort_balls
+from experiments.pipeline import learn_weights, score, sort_balls
 from irl.domains.sorting import robot_policy
 
 FRAME_PATTERN = "frame_%05d.png"
@@ -54,6 +55,15 @@ def _check_fps(fps) -> float:
     return value
 
 
+def check_frame_size(model, size: tuple[int, int]) -> None:
+    """ValueError unless ``size`` (width, height) fits the model's offscreen buffer."""
+    width, height = size
+    off_w, off_h = int(model.vis.global_.offwidth), int(model.vis.global_.offheight)
+    if not (1 <= width <= off_w and 1 <= height <= off_h):
+        raise ValueError(f"size must be between 1x1 and the model's offscreen buffer "
+                         f"{off_w}x{off_h}, got {width}x{height}")
+
+
 def frame_indices(times: np.ndarray, fps: float) -> np.ndarray:
     """Index of the sample shown by each frame: frame k is at ``times[0] + k / fps`` (up to
     ``times[-1]``) and shows the latest sample at or before that time."""
@@ -65,12 +75,14 @@ def frame_indices(times: np.ndarray, fps: float) -> np.ndarray:
 
 def write_frames(model, times, qpos, frames_dir: Path, fps: float = 30.0,
                  size: tuple[int, int] = (640, 480), geom_matid: dict | None = None,
-                 progress: bool = False) -> int:
+                 progress: bool = False, geom_shape: dict | None = None) -> int:
     """Render the run to ``frames_dir/frame_%05d.png``; returns the number of frames.
 
     ``times [N]`` (increasing) and ``qpos [N, nq]`` are the recorded samples;
     ``geom_matid`` maps a geom id to its material id per sample (``[N]``), for geoms whose
-    material changed during the run (the ball's colour is set per ball). Leftover
+    material changed during the run (the ball's colour is set per ball); ``geom_shape`` maps a
+    geom id to ``[N, 8]`` rows (type, size x3, quat x4) for geoms whose shape changed (the
+    clay ball's dents, :attr:`sim.pincher_sim.Trace.ball_shape`). Leftover
     ``frame_*.png`` of an earlier, longer run in ``frames_dir`` are removed so that
     ``ffmpeg -i frame_%05d.png`` sees this run only. ``model`` is left as it was.
     """
@@ -81,11 +93,8 @@ def write_frames(model, times, qpos, frames_dir: Path, fps: float = 30.0,
     from sim.view import scene_camera
 
     fps = _check_fps(fps)
+    check_frame_size(model, size)
     width, height = size
-    off_w, off_h = int(model.vis.global_.offwidth), int(model.vis.global_.offheight)
-    if not (1 <= width <= off_w and 1 <= height <= off_h):
-        raise ValueError(f"size must be between 1x1 and the model's offscreen buffer "
-                         f"{off_w}x{off_h}, got {width}x{height}")
     times = np.asarray(times, dtype=float)
     qpos = np.asarray(qpos, dtype=float)
     if times.ndim != 1 or times.size == 0 or qpos.shape != (times.size, model.nq):
@@ -93,13 +102,20 @@ def write_frames(model, times, qpos, frames_dir: Path, fps: float = 30.0,
                          f"{qpos.shape}")
     geom_matid = {} if geom_matid is None else geom_matid
     saved = {g: int(model.geom_matid[g]) for g in geom_matid}
+    geom_shape = {} if geom_shape is None else geom_shape
+    saved_shape = {g: (int(model.geom_type[g]), model.geom_size[g].copy(),
+                       model.geom_quat[g].copy(), int(model.geom_sameframe[g]))
+                   for g in geom_shape}
+    for g in geom_shape:
+        model.geom_sameframe[g] = 0  # the recorded geom_quat turns the shape in its body
     frames_dir = Path(frames_dir)
     frames_dir.mkdir(parents=True, exist_ok=True)
     data = mujoco.MjData(model)
     cam = scene_camera()
     idx = frame_indices(times, fps)
     def save(pixels: np.ndarray, k: int) -> None:
-        Image.fromarray(pixels).save(frames_dir / (FRAME_PATTERN % k), compress_level=3)
+        with atomic_path(frames_dir / (FRAME_PATTERN % k)) as tmp:  # never half a frame
+            Image.fromarray(pixels).save(tmp, format="PNG", compress_level=3)
 
     pending: deque[Future] = deque()
     # PNG encoding (zlib releases the GIL) overlaps the next frame's rendering
@@ -110,6 +126,10 @@ def write_frames(model, times, qpos, frames_dir: Path, fps: float = 30.0,
                                            disable=not progress)):
                     for g, mats in geom_matid.items():
                         model.geom_matid[g] = mats[i]
+                    for g, rows in geom_shape.items():
+                        model.geom_type[g] = int(rows[i, 0])
+                        model.geom_size[g] = rows[i, 1:4]
+                        model.geom_quat[g] = rows[i, 4:8]
                     data.qpos[:] = qpos[i]
                     data.time = times[i]
                     mujoco.mj_forward(model, data)
@@ -122,6 +142,9 @@ def write_frames(model, times, qpos, frames_dir: Path, fps: float = 30.0,
         finally:
             for g, mat in saved.items():
                 model.geom_matid[g] = mat
+            for g, (kind, gsize, quat, same) in saved_shape.items():
+                model.geom_type[g], model.geom_size[g], model.geom_quat[g] = kind, gsize, quat
+                model.geom_sameframe[g] = same
     for old in frames_dir.glob("frame_*.png"):
         m = _FRAME_RE.fullmatch(old.name)
         if m is not None and int(m.group(1)) >= len(idx):
@@ -132,7 +155,7 @@ def write_frames(model, times, qpos, frames_dir: Path, fps: float = 30.0,
 def record_run(method: str, seed: int, out: Path, cal: calibration.Calibration,
                n_per_type: int = 6, restarts: int = 10, every: int = 10,
                frames: Path | None = None, fps: float = 30.0, size: tuple[int, int] = (640, 480),
-               progress: bool = False) -> dict:
+               progress: bool = False, regrasp: int = 0) -> dict:
     """Run one seed's policy for ``method`` with tracing and write the recording (and, with
     ``frames``, the PNG frames: see :func:`write_frames`)."""
     from tqdm import tqdm
@@ -144,7 +167,7 @@ def record_run(method: str, seed: int, out: Path, cal: calibration.Calibration,
     policy = robot_policy(calibration.robot_mdp(cal), weights)
 
     sim = PincherSim()
-    times, xpos, xquat, qpos, mats, grip, peak = [], [], [], [], [], [], []
+    times, xpos, xquat, qpos, mats, grip, peak, shapes = [], [], [], [], [], [], [], []
     ball_geom = int(sim.scene.ball_geom[0])
     texts, events = [], []
     offset = 0.0
@@ -163,6 +186,7 @@ def record_run(method: str, seed: int, out: Path, cal: calibration.Calibration,
         xquat.append(arr["xquat"])
         qpos.append(arr["qpos"])
         mats.append(np.full(len(t), sim.model.geom_matid[ball_geom]))  # this ball's colour
+        shapes.append(arr["ball_shape"])  # the clay ball's dents
         grip.append(arr["gripper_force"])
         force = arr["ball_force"].reshape(len(t), -1).max(axis=1)
         peak.append(np.maximum.accumulate(force))
@@ -173,26 +197,29 @@ def record_run(method: str, seed: int, out: Path, cal: calibration.Calibration,
             clock += duration
         for te, label in trace.events:
             events.append((te - t0 + offset, f"ball {i}: {label}"))
-        right = "sorted" if correctly_sorted(o) else "not sorted"
-        texts.append((t[-1], "mdp", f"ball {i} done: {right}, dropped={o.dropped}, "
-                      f"damaged={o.damaged}, peak force {o.peak_force:.2f} N"))
+        texts.append((t[-1], "mdp", f"ball {i} done: {o.outcome.value}, damaged={o.damaged}: "
+                      f"{o.reason}; peak force {o.peak_force:.2f} N"))
         offset = t[-1] + 0.1
 
     # the same order, placement and physics as table1
-    outcomes = sort_balls(policy, n_per_type, seed, sim=sim, trace_every=every, on_ball=record)
+    outcomes = sort_balls(policy, n_per_type, seed, sim=sim, trace_every=every, on_ball=record,
+                          regrasp=regrasp)
     bar.close()
     times = np.concatenate(times)
-    path = write_recording(
-        out,
-        sim.model,
-        times,
-        np.concatenate(xpos),
-        np.concatenate(xquat),
-        scalars={"gripper/force": np.concatenate(grip), "ball/peak_force": np.concatenate(peak)},
-        texts=sorted(texts),
-        events=sorted(events),
-        app_id=f"emirl_{method}_seed{seed}",
-    )
+    path = Path(out)
+    with atomic_path(path) as tmp:  # never a half-written recording at ``out``
+        write_recording(
+            tmp,
+            sim.model,
+            times,
+            np.concatenate(xpos),
+            np.concatenate(xquat),
+            scalars={"gripper/force": np.concatenate(grip),
+                     "ball/peak_force": np.concatenate(peak)},
+            texts=sorted(texts),
+            events=sorted(events),
+            app_id=f"emirl_{method}_seed{seed}",
+        )
     result = score(outcomes)
     result["frames"] = int(times.size)
     result["path"] = str(path)
@@ -201,6 +228,7 @@ def record_run(method: str, seed: int, out: Path, cal: calibration.Calibration,
         result["png_frames"] = write_frames(sim.model, times, np.concatenate(qpos), frames,
                                             fps=fps, size=size,
                                             geom_matid={ball_geom: np.concatenate(mats)},
+                                            geom_shape={ball_geom: np.concatenate(shapes)},
                                             progress=progress)
         result["png_seconds"] = time.perf_counter() - start
     return result
@@ -213,30 +241,42 @@ def _state_text(state) -> str:
 
 def add_arguments(parser) -> None:
     parser.add_argument("--method", choices=METHODS, default="em", help="learner (default em)")
-    parser.add_argument("--seed", type=int, default=0, help="seed, as in table1 (default 0)")
-    parser.add_argument("--out", type=Path, default=Path("out/run.rrd"),
+    parser.add_argument("--seed", type=options.seed, default=0,
+                        help="seed, as in table1 (default 0)")
+    parser.add_argument("--out", type=options.output_file([".rrd"]), default="out/run.rrd",
                         help="recording path (default out/run.rrd)")
-    parser.add_argument("--balls-per-type", type=int, default=6, help="balls of each type (6)")
-    parser.add_argument("--every", type=int, default=10, help="record every N physics steps")
-    parser.add_argument("--restarts", type=int, default=10, help="EM restarts (default 10)")
+    parser.add_argument("--balls-per-type", type=options.positive_int, default=6,
+                        help="balls of each type (6)")
+    parser.add_argument("--every", type=options.positive_int, default=10,
+                        help="record every N physics steps")
+    parser.add_argument("--restarts", type=options.positive_int, default=10,
+                        help="EM restarts (default 10)")
     calibration.add_argument(parser)
-    parser.add_argument("--frames", type=Path, default=None, metavar="DIR",
+    parser.add_argument("--frames", type=options.output_dir, default=None, metavar="DIR",
                         help="also render PNG frames DIR/frame_00000.png, ...")
-    parser.add_argument("--fps", type=float, default=30.0,
+    parser.add_argument("--fps", type=options.checked(_check_fps), default=30.0,
                         help="PNG frames per second of simulated time (default 30)")
-    parser.add_argument("--size", default="640x480", metavar="WxH",
+    parser.add_argument("--size", type=options.checked(parse_size), default="640x480",
+                        metavar="WxH",
                         help="PNG frame size in pixels (default 640x480)")
+    parser.add_argument("--regrasp", type=options.non_negative_int, default=0, metavar="N",
+                        help="pick a ball dropped onto the table up again, up to N times "
+                             "(default 0: the paper's protocol)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def run(args) -> int:
     start = time.perf_counter()
     fps = _check_fps(args.fps)  # bad --fps / --size fail before the run, not after it
-    size = parse_size(args.size)
+    size = args.size if isinstance(args.size, tuple) else parse_size(args.size)
+    if args.frames is not None:
+        from sim.pincher_sim import PincherSim
+
+        check_frame_size(PincherSim().model, size)
     cal = calibration.resolve(args.calibration)
     res = record_run(args.method, args.seed, args.out, cal, n_per_type=args.balls_per_type,
                      restarts=args.restarts, every=args.every, frames=args.frames, fps=fps,
-                     size=size, progress=not args.no_progress)
+                     size=size, progress=not args.no_progress, regrasp=args.regrasp)
     balls = 4 * args.balls_per_type
     print(f"{args.method}, seed {args.seed}: sorted {res['sorted']}/{balls}, dropped "
           f"{res['dropped']}, damaged {res['damaged']}; {res['frames']} recorded samples")

@@ -7,13 +7,11 @@ the mean and standard deviation of the sorted / dropped / damaged counts beside 
 from __future__ import annotations
 
 import time
-from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
+from functools import partial
 
 import numpy as np
-from tqdm import tqdm
 
-from experiments import calibration
+from experiments import calibration, executor, options
 from experiments.io import write_json
 from experiments.methods import LABELS, METHODS
 from experiments.pipeline import run_seed
@@ -59,13 +57,22 @@ def format_table(summary: dict, balls: int) -> str:
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--seeds", type=int, default=10, help="number of seeds (default 10)")
-    parser.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
-    parser.add_argument("--workers", type=int, default=2, help="parallel processes (default 2)")
-    parser.add_argument("--balls-per-type", type=int, default=6, help="balls of each type (6)")
-    parser.add_argument("--restarts", type=int, default=10, help="EM restarts (default 10)")
+    parser.add_argument("--seeds", type=options.positive_int, default=10,
+                        help="number of seeds (default 10)")
+    parser.add_argument("--seed", type=options.seed, default=0, help="first seed (default 0)")
+    executor.add_arguments(parser, workers=2)
+    parser.add_argument("--balls-per-type", type=options.positive_int, default=6,
+                        help="balls of each type (6)")
+    parser.add_argument("--restarts", type=options.positive_int, default=10,
+                        help="EM restarts (default 10)")
     calibration.add_argument(parser)
-    parser.add_argument("--json", type=Path, default=None, help="write every number here")
+    parser.add_argument("--json", type=options.output_file(), default=None,
+                        help="write every number here")
+    parser.add_argument("--plot", type=options.image_path, default=None,
+                        help="draw the table (ours with error bars beside the paper's) here")
+    parser.add_argument("--regrasp", type=options.non_negative_int, default=0, metavar="N",
+        help="pick a ball dropped onto the table up again, up to N times (default 0: the "
+             "paper's protocol)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -76,14 +83,10 @@ def run(args) -> int:
     seeds = list(range(args.seed, args.seed + args.seeds))
     print(cal.describe())
     start = time.perf_counter()
-    kwargs = dict(cal=cal, n_per_type=args.balls_per_type, restarts=args.restarts)
-    bar = dict(desc="seeds", unit="seed", disable=args.no_progress)
-    if args.workers == 1 or len(seeds) == 1:
-        per_seed = [run_seed(s, **kwargs) for s in tqdm(seeds, **bar)]
-    else:
-        with ProcessPoolExecutor(max_workers=min(args.workers, len(seeds))) as pool:
-            futures = [pool.submit(run_seed, s, **kwargs) for s in seeds]
-            per_seed = [f.result() for f in tqdm(futures, **bar)]
+    job = partial(run_seed, cal=cal, n_per_type=args.balls_per_type, restarts=args.restarts,
+                  regrasp=args.regrasp)
+    per_seed = executor.map_jobs(job, seeds, args.executor, args.workers,
+                                 progress=not args.no_progress, desc="seeds")
     summary = summarise(per_seed)
     balls = 4 * args.balls_per_type
     print(format_table(summary, balls))
@@ -94,9 +97,14 @@ def run(args) -> int:
             "seeds": len(seeds),
             "seed": args.seed,
             "balls": balls,
+            "regrasp": args.regrasp,
             "drop_rates": cal.drop,
             "drop_source": cal.label,
             "paper": {m: dict(zip(COUNTS, v, strict=True)) for m, v in PAPER_TABLE1.items()},
         }
         print(f"wrote {write_json(args.json, payload)}")
+    if args.plot:
+        from experiments.plots import table1_figure
+
+        print(f"figure: {table1_figure(summary, balls, len(seeds), args.plot)}")
     return 0

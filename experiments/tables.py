@@ -11,13 +11,13 @@ is averaged over ``--seeds`` demonstrations (seeds ``seed .. seed+N-1``).
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
+import sys
+from functools import partial
 
 import numpy as np
-from tqdm import tqdm
 
-from experiments import calibration
-from experiments.io import write_json
+from experiments import calibration, executor, options
+from experiments.io import write_json, write_text
 from experiments.methods import DEFAULT_L2, LABELS, METHODS, applicable_methods, learn
 from irl import ile
 from irl.domains.sorting import (
@@ -87,6 +87,15 @@ def pattern_ok(method: str, summary: dict) -> bool:
     return True
 
 
+def paper_cells(method: str, summary: dict) -> list[bool]:
+    """Per ball type 1..4: whether ``method``'s Table 3 cell (bin, gentle grasp) is the
+    paper's."""
+    return [
+        (summary[str(k + 1)]["bin"], summary[str(k + 1)]["gentle"]) == tuple(cell)
+        for k, cell in enumerate(PAPER_POLICY[method])
+    ]
+
+
 def sorted_ok(summary: dict) -> bool:
     """Every type goes to its colour's bin."""
     return all(v["bin"] == correct_bin(BallType(int(k))) for k, v in summary.items())
@@ -131,7 +140,8 @@ def format_table2(weights: dict[str, np.ndarray]) -> str:
 
 
 def format_table3(policies: dict[str, dict]) -> str:
-    width = 24
+    # the longest cell _cell can write, plus two spaces: cells never run together
+    width = 2 + max(len(_cell(2, g, True, not g)) for g in (False, True))
     head = (f"{'':24s}{'':6s}" + "".join(f"{TYPE_LABELS[bt]:{width}s}" for bt in BallType)).rstrip()
     lines = [
         "Table 3: optimal robot policy under each learned reward (* = wrong bin or handling)",
@@ -167,24 +177,46 @@ def format_ile(ile_stats: dict[str, dict], n: int) -> str:
     return "\n".join(lines)
 
 
+def format_table3_over_seeds(ile_stats: dict[str, dict], n: int) -> str:
+    """How often each method's Table 3 cell (bin and grasp) is the paper's, over ``n`` seeds."""
+    width = 16
+    lines = [
+        f"Table 3 over {n} demonstrations: how often each cell (bin, grasp) matches the paper's",
+        f"{'':24s}" + "".join(f"{TYPE_LABELS[bt]:>{width}s}" for bt in BallType)
+        + f"{'whole row':>{width}s}",
+    ]
+    for m, st in ile_stats.items():
+        cells = "".join(f"{f'{k}/{n}':>{width}s}" for k in st["paper_cells"])
+        whole = sum(all(paper_cells(m, row)) for row in st["table3_per_seed"])
+        lines.append(f"{LABELS[m]:24s}{cells}{f'{whole}/{n}':>{width}s}")
+    return "\n".join(lines)
+
+
 # ------------------------------------------------------------------------------ CLI
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--seed", type=int, default=0, help="seed of the demonstration (0)")
+    parser.add_argument("--seed", type=options.seed, default=0,
+                        help="seed of the demonstration (0)")
     parser.add_argument(
-        "--seeds", type=int, default=10, help="demonstration sets for the ILE (10; 0 skips)"
+        "--seeds", type=options.non_negative_int, default=10,
+        help="demonstration sets for the ILE (10; 0 skips)"
     )
-    parser.add_argument("--balls-per-type", type=int, default=6,
+    parser.add_argument("--balls-per-type", type=options.positive_int, default=6,
                         help="balls of each type per demonstration (6)")
-    parser.add_argument("--l2", type=float, default=DEFAULT_L2, help="ridge of the learners")
-    parser.add_argument("--restarts", type=int, default=10, help="EM restarts (10)")
+    parser.add_argument("--l2", type=options.non_negative_float, default=DEFAULT_L2,
+                        help="ridge of the learners")
+    parser.add_argument("--restarts", type=options.positive_int, default=10,
+                        help="EM restarts (10)")
     calibration.add_argument(parser)
     parser.add_argument(
         "--demos",
-        type=Path,
+        type=options.input_file,
         help="learn from this demonstrations CSV instead of the synthetic human",
     )
-    parser.add_argument("--save-demos", type=Path, help="write the demonstration used to this CSV")
-    parser.add_argument("--json", type=Path, help="write every number to this JSON file")
+    parser.add_argument("--save-demos", type=options.output_file(),
+                        help="write the demonstration used to this CSV")
+    parser.add_argument("--json", type=options.output_file(),
+                        help="write every number to this JSON file")
+    executor.add_arguments(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -203,8 +235,14 @@ def run(args) -> int:
         demos = human_demonstrations(balls, seed=args.seed, mdp=human)
         source = f"synthetic human, {balls} balls, seed {args.seed}"
     methods = applicable_methods(demos)
+    if args.demos and "control" not in methods:
+        shown = demo_io.episodes_showing_grasp(demos)
+        what = ("the grasp is hidden in every episode (no grab_/release_default or _gentle)"
+                if shown == 0 else "some entries are hidden")
+        print(f"warning: {args.demos}: {what}; the occlusion-free control needs complete "
+              "demonstrations, so it is not applicable and is left out", file=sys.stderr)
     if args.save_demos:
-        demo_io.save(args.save_demos, demos, comment=source)
+        write_text(args.save_demos, demo_io.dumps(demos, comment=source))
 
     opts = {"mdp": human, "methods": methods, "l2": args.l2, "restarts": args.restarts}
     learned = learn(demos, args.seed, **opts)
@@ -219,30 +257,39 @@ def run(args) -> int:
     ile_stats: dict[str, dict] = {}
     if args.seeds and not args.demos:
         values = {m: [] for m in methods}
-        counts = {m: {"sorted": 0, "handling": 0, "pattern_ok": 0} for m in methods}
+        counts = {m: {"sorted": 0, "handling": 0, "pattern_ok": 0, "paper_cells": [0] * 4}
+                  for m in methods}
+        rows: dict[str, list] = {m: [] for m in methods}  # Table 3 row of every seed
         seeds = range(args.seed, args.seed + args.seeds)
-        for s in tqdm(seeds, desc="ILE seeds", leave=False, disable=args.no_progress):
-            if s == args.seed:  # the demonstration of Tables 2-3, already learned from
-                runs = learned
-            else:
-                runs = learn(human_demonstrations(balls, seed=s, mdp=human), s, **opts)
-            for m, r in runs.items():
-                values[m].append(ile(human, TRUE_WEIGHTS, r.weights))
-                summary = policy_summary(robot, r.weights)
+        others = [s for s in seeds if s != args.seed]  # args.seed: Tables 2-3, learned above
+        found = executor.map_jobs(partial(_learn_seed, balls=balls, opts=opts), others,
+                                  args.executor, args.workers, progress=not args.no_progress,
+                                  desc="ILE seeds")
+        by_seed = {args.seed: weights, **dict(zip(others, found, strict=True))}
+        for s in seeds:
+            for m, w in by_seed[s].items():
+                values[m].append(ile(human, TRUE_WEIGHTS, w))
+                summary = policy_summary(robot, w)
                 counts[m]["sorted"] += sorted_ok(summary)
                 counts[m]["handling"] += handling_ok(summary)
                 counts[m]["pattern_ok"] += pattern_ok(m, summary)
+                for k, ok in enumerate(paper_cells(m, summary)):
+                    counts[m]["paper_cells"][k] += ok
+                rows[m].append(summary)
         ile_stats = {
             m: {
                 "mean": float(np.mean(v)),
                 "std": float(np.std(v)),
                 "values": [float(x) for x in v],
                 **counts[m],
+                "table3_per_seed": rows[m],
             }
             for m, v in values.items()
         }
         print()
         print(format_ile(ile_stats, args.seeds))
+        print()
+        print(format_table3_over_seeds(ile_stats, args.seeds))
 
     if args.json:
         out = {
@@ -268,6 +315,12 @@ def run(args) -> int:
         }
         write_json(args.json, out)
     return 0
+
+
+def _learn_seed(seed: int, balls: int, opts: dict) -> dict[str, np.ndarray]:
+    """The weights each method learns from the synthetic human's demonstration ``seed``."""
+    demos = human_demonstrations(balls, seed=seed, mdp=opts["mdp"])
+    return {m: r.weights for m, r in learn(demos, seed, **opts).items()}
 
 
 def _jsonable(info: dict) -> dict:

@@ -2,53 +2,47 @@
 
 ILE (Sec. 4.2) against the number of observed trajectories on the UAV grid
 (:mod:`irl.domains.uav`) for Hidden Data EM, MaxEnt IRL (occluded steps ignored) and
-IRL*, under (a) no occlusion, (b) the fixed forest (goal column), (c) a random 3x3
-window per trajectory. MaxEnt IRL and IRL* need the same observable set in every
-trajectory, so they are left out of (c), as in the paper.
+IRL* (the authors' objective, and our regret variant), under (a) no occlusion, (b) the fixed
+forest (goal column), (c) a random 3x3 window per trajectory. MaxEnt IRL and IRL* need the
+same observable set in every trajectory, so they are left out of (c), as in the paper.
 
-One *run* draws 50 complete 5-step paths (the same paths in all three panels, only the
-occlusion differs) and evaluates every method on the first ``n`` of them for each ``n``
-in ``--counts`` (nested data). Runs are independent and seeded from ``--seed`` and
+``--setting authors`` (default) sets the grid up as the authors' code does (their features,
+weights, a stationary discounted expert, starts in all 11 sectors, their discounted ILE from a
+uniform start, MaxEnt started from a random point on the simplex); ``--setting ours`` is the
+finite-horizon version documented in :mod:`irl.domains.uav`.
+
+One *run* draws ``max(--counts)`` complete 5-step paths (the same paths in all three panels,
+only the occlusion differs) and evaluates every method on the first ``n`` of them for each
+``n`` in ``--counts`` (nested data). Runs are independent and seeded from ``--seed`` and
 their index, so the figure is the same bit for bit for any ``--workers``.
 A paired Student's t-test of EM against MaxEnt at every count of panel (b) is printed
-and stored in the JSON.
+and stored in the JSON, with every run's ILE and learned weights.
 
-Methods, as called here: ``hidden_data_em(restarts=10, select="likelihood")``,
-``maxent_irl(visible=<not forest>)`` (init 0, so the goal and penalty weights,
-whose features fire only in the forest, stay 0), ``irl_star`` (the core's defaults).
-ILE is ``irl.ile`` (finite horizon, L1 over the 11 states at t = 0).
-
-What the figure shows and why (the numbers: README.md): EM and MaxEnt coincide in (a) (the
-core returns MaxEnt's solve when nothing is hidden); in (b) MaxEnt's ILE is the same in every
-run: the goal and penalty weights keep their initial 0 and the movement weight it learns is a
-constant reward, so every action ties and it plays N everywhere. EM tracks (a) because the
-forest is small and the dynamics pin its hidden states (entering it from (3,3) by E can only
-land in (4,3), which is absorbing); in (c) EM's ILE falls with the number of trajectories.
-EM's and MaxEnt's ILE does not reach exactly 0 at 50 trajectories: in some runs the
-demonstrations hold more penalty steps than slips alone explain (one early slip into (4,2)
-counts 4 steps), MaxEnt's soft model explains them with a positive penalty weight, and the
-learned policy walks into (4,2) from (4,1) or (3,2) when the goal is out of reach before the
-horizon. IRL*, which scores the observed actions by their regret under the learned reward
-besides matching the counts, ends above 0 in fewer runs.
+Methods, as called here: ``hidden_data_em(restarts=10, select="likelihood", l2=--l2)``,
+``maxent_irl(visible=<not forest>, l2=--l2)`` (started at 0, or on the simplex in the
+authors' setting; the goal and penalty weights, whose features fire only in the forest, keep
+their start), ``irl_star(objective="authors")`` and ``irl_star(objective="regret")``.
 """
 
 from __future__ import annotations
 
 import argparse
-import os
-import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
-from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
 
-from experiments.io import write_json
+from experiments import executor, options
+from experiments.io import atomic_path, write_json
 
 PANELS = ("none", "fixed", "random")
-METHODS = ("em", "maxent", "irl_star")
-LABELS = {"em": "Hidden Data EM", "maxent": "MaxEnt IRL", "irl_star": "IRL*"}
+METHODS = ("em", "maxent", "irl_star", "irl_star_regret")
+LABELS = {
+    "em": "Hidden Data EM",
+    "maxent": "MaxEnt IRL",
+    "irl_star": "IRL*",
+    "irl_star_regret": "IRL* (regret)",
+}
 TITLES = {
     "none": "(a) no occlusion",
     "fixed": "(b) fixed occlusion (forest: goal column)",
@@ -57,39 +51,62 @@ TITLES = {
 APPLICABLE = {"none": METHODS, "fixed": METHODS, "random": ("em",)}
 DEFAULT_COUNTS = (1, 2, 5, 10, 20, 30, 40, 50)
 DEFAULT_RUNS = 30
-#: Ridge of the MaxEnt dual (MaxEnt IRL and every EM M-step); default none, as the core.
-#: Hard-optimal demonstrations put the empirical feature counts on (or, by sampling noise,
-#: beyond) the boundary of what a soft policy can reach, where the dual has no finite
-#: minimiser; the core's box |w| <= 100 (``irl.maxent.MAX_WEIGHT``) keeps it finite. A
-#: ridge gives a higher ILE with few trajectories (try ``--l2 0.01``): it pulls the weakly
-#: identified penalty weight towards 0, i.e. above the negative movement weight, so the
-#: penalty looks harmless.
-DEFAULT_L2 = 0.0
-MAX_TRAJECTORIES = 50
+SETTINGS = ("authors", "ours")
+SETTING_TITLES = {"authors": "the authors' setting and ILE", "ours": "our setting and ILE"}
+DEFAULT_SETTING = "authors"
+#: Ridge of the MaxEnt dual (MaxEnt IRL and every EM M-step), per setting. Without one, the
+#: soft model fitted to a hard-optimal expert runs its weights to the box |w| <= 100
+#: (``irl.maxent.MAX_WEIGHT``). README.md, "Figure 3", shows the ILE with no ridge, with
+#: ``--l2 cv`` (held-out observed-data likelihood, :mod:`irl.selection`) and with this
+#: default, and which ridges cv picks.
+DEFAULT_L2 = {"authors": 0.1, "ours": 0.1}
+#: The authors' public code, re-run with the goal column hidden, exact E-step, 40 runs
+#: (their setting and ILE): mean ILE at N = 2, 5, 10, 50 trajectories.
+AUTHORS_CODE = {
+    "counts": [2, 5, 10, 50],
+    "em": [26.7, 6.7, 0.0, 0.0],
+    "maxent": [121.0, 157.0, 156.0, 132.0],
+    "irl_star": [41.0, 19.0, 11.0, 0.8],
+}
+MAX_TRAJECTORIES = 500
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--runs",
-        type=int,
+        type=options.positive_int,
         default=DEFAULT_RUNS,
         help=f"independent runs per point (paper: 100; default {DEFAULT_RUNS})",
     )
     parser.add_argument(
         "--counts",
-        type=str,
+        type=options.int_list(1, MAX_TRAJECTORIES),
         default=",".join(map(str, DEFAULT_COUNTS)),
-        help="comma-separated numbers of trajectories (nested, <= 50)",
+        help=f"comma-separated numbers of trajectories (nested, <= {MAX_TRAJECTORIES})",
     )
     parser.add_argument(
         "--points", action="store_true", help="evaluate every count 1..50 (overrides --counts)"
     )
-    parser.add_argument("--restarts", type=int, default=10, help="EM restarts (paper: 10)")
+    parser.add_argument("--restarts", type=options.positive_int, default=10,
+                        help="EM restarts (paper: 10)")
+    parser.add_argument(
+        "--methods",
+        type=options.choice_list(METHODS),
+        default=",".join(METHODS),
+        help="comma-separated subset of " + ",".join(METHODS) + " (Hidden Data EM always runs)",
+    )
+    parser.add_argument(
+        "--setting",
+        choices=SETTINGS,
+        default=DEFAULT_SETTING,
+        help="the authors' set-up of the grid and their ILE (default) or ours (irl.domains.uav)",
+    )
     parser.add_argument(
         "--l2",
-        type=float,
-        default=DEFAULT_L2,
-        help="ridge on the MaxEnt and EM M-step duals (default 0, the core's)",
+        type=_l2_option,
+        default=None,
+        help="ridge on the MaxEnt and EM M-step duals, a number >= 0 or 'cv' (5-fold held-out "
+        f"likelihood); default {DEFAULT_L2['authors']} (see README)",
     )
     parser.add_argument(
         "--select",
@@ -105,21 +122,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--panels",
-        type=str,
+        type=options.choice_list(PANELS),
         default=",".join(PANELS),
         help="comma-separated subset of none,fixed,random",
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the whole figure")
-    parser.add_argument(
-        "--workers",
-        type=int,
-        default=min(2, os.cpu_count() or 1),
-        help="parallel worker processes over runs",
-    )
-    parser.add_argument("--out", type=Path, default=Path("out/figure3.png"),
-                        help="PNG path (default out/figure3.png)")
-    parser.add_argument("--json", type=Path, default=None, help="write every number here")
+    parser.add_argument("--seed", type=options.seed, default=0, help="seed of the whole figure")
+    executor.add_arguments(parser)
+    parser.add_argument("--out", type=options.image_path, default="out/figure3.png",
+                        help="figure path, .png, .pdf, .svg, ... (default out/figure3.png)")
+    parser.add_argument("--json", type=options.output_file(), default=None,
+                        help="write every number here")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _l2_option(text: str):
+    if text.strip() == "cv":
+        return "cv"
+    return options.non_negative_float(text)
 
 
 # --------------------------------------------------------------------------- one run
@@ -130,21 +149,26 @@ def run_one(
     panels: tuple[str, ...],
     restarts: int = 10,
     expert: str = "hard",
-    l2: float = DEFAULT_L2,
+    l2: float | str = DEFAULT_L2[DEFAULT_SETTING],
     select: str = "likelihood",
-) -> dict[str, dict[str, np.ndarray]]:
-    """ILE of every applicable method at every count, for run ``index``; ``{panel: {m: [C]}}``."""
-    from irl import hidden_data_em, ile, irl_star, maxent_irl
+    setting: str = DEFAULT_SETTING,
+    methods: tuple[str, ...] = METHODS,
+) -> dict[str, dict]:
+    """Run ``index``: ``{"ile": {panel: {m: [C]}}, "weights": {panel: {m: [C, K]}},
+    "l2": {panel: {m: [C]}}}`` for every applicable method and count."""
+    from irl import hidden_data_em, irl_star, maxent_irl
     from irl.domains import uav
 
-    mdp = uav.make_mdp()
+    st = uav.get_setting(setting)
+    mdp = uav.make_mdp(setting=setting)
+    discount = uav.DISCOUNT if st.discount is None else st.discount
     paths_ss, occl_ss, algo_ss = np.random.SeedSequence([seed, index]).spawn(3)
-    pi = uav.expert_policy(mdp, expert)
+    pi = uav.expert_policy(mdp, expert, setting=setting)
     n_max = max(counts)
     states, actions = uav.sample_paths(mdp, pi, n_max, np.random.default_rng(paths_ss))
     occl_rng = np.random.default_rng(occl_ss)
     algo_seeds = algo_ss.generate_state(len(PANELS) * len(counts))
-    out: dict[str, dict[str, np.ndarray]] = {}
+    out: dict[str, dict] = {"ile": {}, "weights": {}, "l2": {}}
     for p, panel in enumerate(PANELS):
         hidden = uav.hidden_sets(panel, n_max, occl_rng)  # drawn for every panel: stable streams
         if panel not in panels:
@@ -153,24 +177,36 @@ def run_one(
         visible = np.ones((uav.N_STATES, uav.N_ACTIONS), dtype=bool)
         if panel == "fixed":
             visible[list(uav.FOREST)] = False
-        res = {m: np.empty(len(counts)) for m in APPLICABLE[panel]}
+        run_methods = tuple(m for m in APPLICABLE[panel] if m in methods or m == "em")
+        ile = {m: np.empty(len(counts)) for m in run_methods}
+        weights = {m: np.empty((len(counts), mdp.n_features)) for m in run_methods}
+        ridge = {m: np.full(len(counts), np.nan) for m in ("em", "maxent") if m in run_methods}
         for c, n in enumerate(counts):
             sub = trajs[:n]
             s = int(algo_seeds[p * len(counts) + c])
-            w = hidden_data_em(mdp, sub, restarts=restarts, seed=s, l2=l2, select=select).weights
-            res["em"][c] = ile(mdp, uav.TRUE_WEIGHTS, w)
-            if "maxent" in res:
-                w = maxent_irl(mdp, sub, visible=visible, l2=l2).weights
-                res["maxent"][c] = ile(mdp, uav.TRUE_WEIGHTS, w)
-            if "irl_star" in res:
-                w = irl_star(mdp, sub, seed=s).weights
-                res["irl_star"][c] = ile(mdp, uav.TRUE_WEIGHTS, w)
-        out[panel] = res
+            lam = l2 if l2 != "cv" or n >= 2 else 0.0  # cv needs two trajectories
+            res = hidden_data_em(mdp, sub, restarts=restarts, seed=s, l2=lam, select=select,
+                                 cv_seed=s)
+            weights["em"][c], ridge["em"][c] = res.weights, res.l2
+            if "maxent" in run_methods:
+                init = (np.random.default_rng(s).dirichlet(np.ones(mdp.n_features))
+                        if st.maxent_init == "simplex" else None)
+                res = maxent_irl(mdp, sub, visible=visible, l2=lam, init=init, cv_seed=s)
+                weights["maxent"][c], ridge["maxent"][c] = res.weights, res.l2
+            if "irl_star" in run_methods:
+                weights["irl_star"][c] = irl_star(mdp, sub, seed=s, discount=discount).weights
+            if "irl_star_regret" in run_methods:
+                weights["irl_star_regret"][c] = irl_star(
+                    mdp, sub, seed=s, objective="regret"
+                ).weights
+            for m in run_methods:
+                ile[m][c] = st.ile(mdp, weights[m][c])
+        out["ile"][panel], out["weights"][panel], out["l2"][panel] = ile, weights, ridge
     return out
 
 
 def _run_star(job):
-    return job[0], run_one(*job)
+    return run_one(*job)
 
 
 def collect(
@@ -180,39 +216,48 @@ def collect(
     panels,
     restarts: int = 10,
     expert: str = "hard",
-    l2: float = DEFAULT_L2,
+    l2: float | str = DEFAULT_L2[DEFAULT_SETTING],
     select: str = "likelihood",
     workers: int = 1,
     progress: bool = True,
-) -> dict[str, dict[str, np.ndarray]]:
-    """ILE arrays ``{panel: {method: [runs, C]}}`` over all runs (ordered by run index)."""
-    from tqdm import tqdm
+    setting: str = DEFAULT_SETTING,
+    details: bool = False,
+    methods: tuple[str, ...] = METHODS,
+    executor: str = "processes",
+):
+    """ILE arrays ``{panel: {method: [runs, C]}}`` over all runs (ordered by run index).
+
+    With ``details``: ``{"ile": ..., "weights": {panel: {method: [runs, C, K]}},
+    "l2": {panel: {method: [runs, C]}}}`` (the ridges used by EM and MaxEnt).
+    """
+    from experiments.executor import map_jobs  # runs on --executor, in run order
 
     jobs = [
-        (i, seed, tuple(counts), tuple(panels), restarts, expert, l2, select) for i in range(runs)
+        (i, seed, tuple(counts), tuple(panels), restarts, expert, l2, select, setting,
+         tuple(methods))
+        for i in range(runs)
     ]
-    results: list = [None] * runs
-    bar = tqdm(total=runs, desc="uav runs", unit="run", disable=not progress, file=sys.stderr)
-    if workers <= 1:
-        for job in jobs:
-            results[job[0]] = run_one(*job)
-            bar.update()
-    else:
-        ctx = get_context("fork")  # workers inherit the imports; no __main__ guard needed
-        with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
-            for i, res in pool.map(_run_star, jobs, chunksize=1):
-                results[i] = res
-                bar.update()
-    bar.close()
-    return {
-        panel: {m: np.stack([r[panel][m] for r in results]) for m in results[0][panel]}
-        for panel in results[0]
+    results = map_jobs(_run_star, jobs, executor, workers, progress=progress, desc="uav runs")
+    out = {
+        key: {
+            panel: {m: np.stack([r[key][panel][m] for r in results]) for m in ms}
+            for panel, ms in results[0][key].items()
+        }
+        for key in ("ile", "weights", "l2")
     }
+    return out if details else out["ile"]
 
 
 # --------------------------------------------------------------------------- summary
-def summarise(ile: dict, counts, runs: int, seed: int, **extra) -> dict:
-    """The figure's numbers: panels -> methods -> n, mean, std, per run; p-values of (b)."""
+def summarise(
+    ile: dict, counts, runs: int, seed: int, weights: dict | None = None,
+    l2_used: dict | None = None, **extra
+) -> dict:
+    """The figure's numbers: panels -> methods -> n, mean, std, per run; p-values of (b).
+
+    ``weights`` ``{panel: {method: [runs, C, K]}}`` go in as nested lists (feature order),
+    ``l2_used`` (the ridges EM and MaxEnt used, per run and count) likewise.
+    """
     from scipy import stats
 
     doc: dict = {
@@ -228,12 +273,19 @@ def summarise(ile: dict, counts, runs: int, seed: int, **extra) -> dict:
             m: {
                 "n_trajectories": list(counts),
                 "mean": a.mean(axis=0).tolist(),
+                "median": np.median(a, axis=0).tolist(),
                 "std": a.std(axis=0).tolist(),
                 "ile_per_run": a.tolist(),
             }
             for m, a in methods.items()
         }
-    if "fixed" in ile and runs > 1:
+    if weights is not None:
+        doc["weights"] = {p: {m: np.asarray(a).tolist() for m, a in ms.items()}
+                          for p, ms in weights.items()}
+    if l2_used is not None:
+        doc["l2_used"] = {p: {m: np.asarray(a).tolist() for m, a in ms.items()}
+                          for p, ms in l2_used.items()}
+    if "fixed" in ile and "maxent" in ile["fixed"] and runs > 1:
         em, me = ile["fixed"]["em"], ile["fixed"]["maxent"]
         pv = []
         for c in range(len(counts)):
@@ -252,6 +304,7 @@ def table(doc: dict) -> str:
     counts = doc["counts"]
     lines = []
     head = f"{'panel':<7}{'method':<16}" + "".join(f"{n:>13d}" for n in counts)
+    lines.append(f"setting: {doc.get('setting', '?')}; mean ± std of ILE over {doc['runs']} runs")
     lines.append(head)
     lines.append("-" * len(head))
     for panel, methods in doc["panels"].items():
@@ -263,6 +316,37 @@ def table(doc: dict) -> str:
     if "fixed" in doc["p_values"]:
         cells = "".join(f"{p:13.1e}" for p in doc["p_values"]["fixed"])
         lines.append(f"{'fixed':<7}{'p (EM vs ME)':<16}{cells}")
+    ref = doc.get("authors_code")
+    if ref and "fixed" in doc["panels"]:
+        for m in ("em", "maxent", "irl_star"):
+            by_n = dict(zip(ref["counts"], ref[m], strict=True))
+            cells = "".join(f"{by_n[n]:13.1f}" if n in by_n else f"{'':13s}" for n in counts)
+            lines.append(f"{'fixed':<7}{'code: ' + LABELS[m]:<16}{cells}")
+    return "\n".join(lines)
+
+
+def ridge_choices(doc: dict) -> str:
+    """Which ridges ``--l2 cv`` picked: per panel, method and count, how many runs chose each
+    ridge of :data:`irl.selection.L2_GRID`; then the lower median of all EM choices pooled
+    (the rule behind :data:`DEFAULT_L2`)."""
+    from irl.selection import L2_GRID
+
+    used = doc.get("l2_used") or {}
+    lines = ["ridge chosen by --l2 cv: runs per ridge " + " / ".join(f"{g:g}" for g in L2_GRID)]
+    pooled = []
+    for panel, methods in used.items():
+        for m, a in methods.items():
+            a = np.asarray(a, dtype=float)
+            for c, n in enumerate(doc["counts"]):
+                col = a[:, c][np.isfinite(a[:, c])]
+                if m == "em" and n >= 2:  # N = 1 runs unridged (cv needs two)
+                    pooled.extend(col.tolist())
+                hist = " / ".join(str(int(np.sum(col == g))) for g in L2_GRID)
+                lines.append(f"{panel:<7}{LABELS[m]:<16}N = {n:<4d}{hist}")
+    if pooled:
+        pooled = np.sort(pooled)
+        lines.append(f"lower median of the {pooled.size} EM choices: "
+                     f"{pooled[(pooled.size - 1) // 2]:g}")
     return "\n".join(lines)
 
 
@@ -277,8 +361,9 @@ def plot(doc: dict, path: Path) -> None:
         "em": dict(color="tab:blue", marker="o", linestyle="-"),
         "maxent": dict(color="tab:red", marker="s", linestyle="--"),
         "irl_star": dict(color="tab:green", marker="^", linestyle=":"),
+        "irl_star_regret": dict(color="tab:olive", marker="v", linestyle="-."),
     }
-    offsets = {"em": 0.0, "maxent": -0.4, "irl_star": 0.4}  # keep error bars apart
+    offsets = {"em": 0.0, "maxent": -0.4, "irl_star": 0.4, "irl_star_regret": 0.8}
     panels = list(doc["panels"])
     fig, axes = plt.subplots(
         1, len(panels), figsize=(4.4 * len(panels), 4.2), sharey=True, squeeze=False
@@ -303,6 +388,12 @@ def plot(doc: dict, path: Path) -> None:
                 **styles[m],
             )
             handles.setdefault(m, h)
+        ref = doc.get("authors_code")
+        if ref and panel == "fixed":
+            for m in ("em", "maxent", "irl_star"):
+                h = ax.plot(ref["counts"], ref[m], linestyle="none", marker="*", markersize=9,
+                            markerfacecolor="none", color=styles[m]["color"])[0]
+                handles.setdefault("code_" + m, h)
         em, me = doc["panels"][panel].get("em"), doc["panels"][panel].get("maxent")
         if em is not None and me is not None and np.allclose(em["mean"], me["mean"]):
             ax.text(
@@ -315,12 +406,12 @@ def plot(doc: dict, path: Path) -> None:
                 fontsize=8.5,
                 color="0.35",
             )
-        missing = [LABELS[m] for m in METHODS if m not in doc["panels"][panel]]
+        missing = [LABELS[m] for m in METHODS if m not in APPLICABLE[panel]]
         if missing:
             ax.text(
                 0.97,
                 0.96,
-                " and ".join(missing) + "\nnot applicable",
+                ", ".join(missing) + "\nnot applicable",
                 ha="right",
                 va="top",
                 transform=ax.transAxes,
@@ -333,20 +424,27 @@ def plot(doc: dict, path: Path) -> None:
         ax.set_ylim(bottom=-0.04 * top, top=1.06 * top)
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("ILE (lower is better)")
+    keys = [m for m in METHODS if m in handles] + [
+        "code_" + m for m in METHODS if "code_" + m in handles
+    ]
+    names = {**LABELS, **{"code_" + m: f"{LABELS[m]}: authors' code (b)" for m in LABELS}}
     fig.legend(
-        [handles[m] for m in METHODS if m in handles],
-        [LABELS[m] for m in METHODS if m in handles],
+        [handles[k] for k in keys],
+        [names[k] for k in keys],
         loc="lower center",
-        ncol=len(handles),
+        ncol=min(len(keys), 4),
         fontsize=9,
         frameon=False,
     )
     fig.suptitle(
-        f"UAV reconnaissance (Fig. 3): mean ILE, bars = 1 std over {doc['runs']} runs", fontsize=11
+        f"UAV reconnaissance (Fig. 3), {SETTING_TITLES[doc.get('setting', 'ours')]}: mean ILE, "
+        f"bars = 1 std over {doc['runs']} runs",
+        fontsize=11,
     )
-    fig.tight_layout(rect=(0, 0.07, 1, 1))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=130)
+    fig.tight_layout(rect=(0, 0.12, 1, 1))
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=130, format=path.suffix[1:].lower() or "png")
     plt.close(fig)
 
 
@@ -354,6 +452,8 @@ def plot(doc: dict, path: Path) -> None:
 def _parse_counts(args) -> tuple[int, ...]:
     if args.points:
         return tuple(range(1, MAX_TRAJECTORIES + 1))
+    if not isinstance(args.counts, str):  # parsed already by the option's type
+        return tuple(args.counts)
     try:
         counts = tuple(sorted({int(c) for c in args.counts.split(",") if c.strip()}))
     except ValueError:
@@ -366,37 +466,58 @@ def _parse_counts(args) -> tuple[int, ...]:
 
 def run(args) -> int:
     counts = _parse_counts(args)
-    panels = tuple(p.strip() for p in args.panels.split(",") if p.strip())
+    panels = args.panels if not isinstance(args.panels, str) else tuple(
+        p.strip() for p in args.panels.split(",") if p.strip())
     bad = [p for p in panels if p not in PANELS]
     if bad or not panels:
         raise ValueError(f"--panels must name some of {PANELS}, got {args.panels!r}")
     if args.runs < 1 or args.restarts < 1 or args.workers < 1:
         raise ValueError("--runs, --restarts and --workers must be >= 1")
+    from irl.domains import uav
+
+    setting = getattr(args, "setting", DEFAULT_SETTING)
+    l2 = DEFAULT_L2[setting] if args.l2 is None else args.l2
     t0 = time.perf_counter()
-    ile = collect(
+    res = collect(
         args.runs,
         args.seed,
         counts,
         panels,
         args.restarts,
         args.expert,
-        args.l2,
+        l2,
         args.select,
         workers=args.workers,
         progress=not args.no_progress,
+        executor=args.executor,
+        setting=setting,
+        details=True,
+        methods=tuple(args.methods),
     )
     elapsed = time.perf_counter() - t0
+    st = uav.get_setting(setting)
     doc = summarise(
-        ile,
+        res["ile"],
         counts,
         args.runs,
         args.seed,
+        weights=res["weights"],
+        l2_used=res["l2"] if l2 == "cv" else None,
+        setting=setting,
+        features=list(uav.FEATURES),
+        true_weights=st.true_weights.tolist(),
+        ile_convention={"discount": st.discount, "start": st.ile_start},
         restarts=args.restarts,
         expert=args.expert,
-        l2=args.l2,
+        l2=l2,
         select=args.select,
+        wall_s=round(elapsed, 1),
+        workers=args.workers,
+        **({"authors_code": AUTHORS_CODE} if setting == "authors" else {}),
     )
     print(table(doc))
+    if l2 == "cv":
+        print(ridge_choices(doc))
     print(
         f"{args.runs} runs x {len(counts)} counts x {len(panels)} panels in {elapsed:.1f} s "
         f"with {args.workers} worker(s)"

@@ -13,10 +13,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .inference import posterior
-from .maxent import maxent_irl, solve_dual
+from .maxent import MAX_WEIGHT, maxent_irl, solve_dual
 from .mdp import MDP, check_weights
-from .planning import causal_entropy
+from .planning import causal_entropy, check_memory_budget
+from .selection import check_l2, cv_l2
 from .trajectory import as_observations
+from .validation import (
+    check_demonstrations,
+    check_finite_float,
+    check_positive_int,
+    check_reward_range,
+    check_seed,
+)
 
 SELECTIONS = ("likelihood", "entropy")
 
@@ -41,6 +49,8 @@ class EMResult:
     restart_log_likelihood: np.ndarray = field(repr=False, default=None)
     restart_entropy: np.ndarray = field(repr=False, default=None)
     restart_iterations: np.ndarray = field(repr=False, default=None)
+    #: the ridge used (the chosen one with ``l2="cv"``)
+    l2: float = 0.0
 
 
 def hidden_data_em(
@@ -54,8 +64,10 @@ def hidden_data_em(
     init_scale: float = 1.0,
     max_iter: int = 100,
     tol: float = 1e-5,
-    l2: float = 0.0,
+    l2: float | str = 0.0,
     m_step_tol: float = 1e-8,
+    cv_seed: int = 0,
+    memory_budget=None,
 ) -> EMResult:
     """Hidden Data EM.
 
@@ -79,16 +91,41 @@ def hidden_data_em(
         iteration (or after ``max_iter`` iterations).
     l2, m_step_tol
         Ridge penalty and gradient tolerance of each M-step (see :func:`maxent_irl`).
+    memory_budget : int, optional
+        Bytes of working memory for the E-step and the model expectation (default
+        :data:`irl.inference.DEFAULT_MEMORY_BUDGET`); trajectories and restarts are
+        processed in chunks that fit it (see :func:`irl.posterior`).
+        ``l2="cv"`` picks the ridge from :data:`irl.selection.L2_GRID` by 5-fold held-out
+        observed-data log-likelihood (folds drawn with ``cv_seed``; every fit runs this EM).
 
     With nothing hidden the E-step does not depend on the weights, so EM is a
     single MaxEnt solve: we return :func:`maxent_irl`'s weights directly.
     """
     if select not in SELECTIONS:
         raise ValueError(f"select must be one of {SELECTIONS}, got {select!r}")
-    if restarts < 1:
-        raise ValueError(f"restarts must be >= 1, got {restarts}")
-    obs = as_observations(mdp, trajectories)
+    restarts = check_positive_int("restarts", restarts)
+    seed = check_seed("seed", seed)
+    init_scale = check_finite_float("init_scale", init_scale, low=0.0)
+    max_iter = check_positive_int("max_iter", max_iter)
+    tol = check_finite_float("tol", tol, low=0.0)
+    l2 = check_l2(l2)
+    cv_seed = check_seed("cv_seed", cv_seed)
+    m_step_tol = check_finite_float("m_step_tol", m_step_tol, low=0.0)
+    check_memory_budget(memory_budget)
+    check_reward_range(mdp, MAX_WEIGHT)
+    if l2 != "cv":  # identical trajectories: one weighted row (the folds of cv need all)
+        trajectories = as_observations(mdp, trajectories, collapse=True)
+    obs = check_demonstrations(mdp, trajectories)
     K = mdp.n_features
+    if check_l2(l2) == "cv":
+        opts = dict(restarts=restarts, seed=seed, select=select, init=init,
+                    init_scale=init_scale, max_iter=max_iter, tol=tol, m_step_tol=m_step_tol)
+
+        def fit(train, lam):
+            return hidden_data_em(mdp, train, l2=lam, **opts).weights
+
+        chosen, _ = cv_l2(fit, mdp, obs, seed=cv_seed)
+        return hidden_data_em(mdp, obs, l2=chosen, **opts)
 
     if obs.fully_observed:
         res = maxent_irl(mdp, obs, l2=l2, tol=m_step_tol)
@@ -106,8 +143,10 @@ def hidden_data_em(
             restart_log_likelihood=ll,
             restart_entropy=np.array([ent]),
             restart_iterations=np.array([1]),
+            l2=float(l2),
         )
 
+    obs = obs.collapsed()  # identical trajectories: one weighted row
     if init is None:
         rng = np.random.default_rng(seed)
         W = rng.uniform(-init_scale, init_scale, size=(restarts, K))
@@ -121,9 +160,11 @@ def hidden_data_em(
     for _ in range(max_iter):
         idx = np.flatnonzero(active)
         Wa = W[idx]
-        post = posterior(mdp, Wa, obs)  # E-step (Eq. 5)
+        post = posterior(mdp, Wa, obs, memory_budget=memory_budget)  # E-step (Eq. 5)
         ll = post.log_likelihood.sum(axis=0)
-        W_new, _ = solve_dual(mdp, post.features, post.initial, Wa, l2=l2, tol=m_step_tol)
+        W_new, _ = solve_dual(
+            mdp, post.features, post.initial, Wa, l2=l2, tol=m_step_tol, memory_budget=memory_budget
+        )
         for j, r in enumerate(idx):
             history[r].append({"weights": Wa[j].copy(), "log_likelihood": float(ll[j])})
         moved = np.abs(W_new - Wa).max(axis=1)
@@ -133,7 +174,7 @@ def hidden_data_em(
         if not active.any():
             break
 
-    ll = posterior(mdp, W, obs).log_likelihood.sum(axis=0)
+    ll = posterior(mdp, W, obs, memory_budget=memory_budget).log_likelihood.sum(axis=0)
     entropy = np.array([causal_entropy(mdp, w) for w in W])
     for r in range(restarts):
         history[r].append({"weights": W[r].copy(), "log_likelihood": float(ll[r])})
@@ -151,4 +192,5 @@ def hidden_data_em(
         restart_log_likelihood=ll,
         restart_entropy=entropy,
         restart_iterations=iterations,
+        l2=float(l2),
     )

@@ -14,8 +14,17 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from . import _kernels
 from .mdp import MDP, check_weights
-from .planning import feature_counts, model_expected_features, rewards, soft_backward
+from .planning import (
+    DEFAULT_MEMORY_BUDGET,
+    check_memory_budget,
+    feature_counts,
+    model_expected_features,
+    rewards,
+    soft_backward,
+    soft_backward_probs,
+)
 from .trajectory import Observations, as_observations
 
 _LOG_FLOOR = np.log(1e-300)
@@ -35,72 +44,101 @@ class Posterior:
     log_likelihood: np.ndarray
 
 
-def _impossible(scale: np.ndarray, step: int, what: str):
+def _impossible(scale: np.ndarray, step: int, what: str, trajectories=None):
     bad = np.argwhere(~(scale > 0))
     n = int(bad[0][0])
+    if trajectories is not None:
+        n = int(trajectories[n])
     return ValueError(
         f"trajectory {n}: the observation at step {step} ({what}) has zero probability "
         "under the MDP and the current policy"
     )
 
 
-def posterior_from_log_policy(mdp: MDP, log_pi: np.ndarray, obs: Observations) -> Posterior:
-    """Forward-backward for a log-policy ``[H, A, S, ...]`` (trailing batch optional)."""
+def posterior_from_log_policy(
+    mdp: MDP, log_pi: np.ndarray, obs: Observations, memory_budget=None
+) -> Posterior:
+    """Forward-backward for a log-policy ``[H, A, S, ...]`` (trailing batch optional).
+
+    Identical trajectories are merged first (:meth:`Observations.collapsed`). The chain is cut
+    at every step whose state is known exactly (its evidence is one-hot): given that state the
+    past and the future are independent, so each piece between two known states is smoothed
+    on its own (a fully observed step is a piece of one step with a one-hot posterior) and
+    the log-likelihoods add up. The result is the exact posterior of the whole chain.
+    """
     H, A, S = mdp.horizon, mdp.n_actions, mdp.n_states
-    extra = log_pi.shape[3:]
-    nb = len(extra)
-    N = obs.n_trajectories
+    pi = np.exp(np.maximum(log_pi.reshape(H, A, S, -1), _LOG_FLOOR))
+    return _posterior_pi(mdp, pi, obs, log_pi.shape[3:], memory_budget, lambda: log_pi)
+
+
+def _posterior_pi(mdp, pi, obs, extra, memory_budget, log_policy) -> Posterior:
+    """:func:`posterior_from_log_policy` for probabilities ``pi [H, A, S, B]``; ``log_policy()``
+    gives the exact log-policy for the log-space fallback."""
+    A, S = mdp.n_actions, mdp.n_states
+    budget = check_memory_budget(memory_budget)
+    obs = obs.collapsed()
     # Floor probabilities that underflow (huge weights) so that only the MDP's structure
     # (transitions, initial state, inapplicable actions) can make an observation impossible.
-    pi = np.exp(np.maximum(log_pi, _LOG_FLOOR))
+    np.maximum(pi, np.exp(_LOG_FLOOR), out=pi)
     if not mdp.all_applicable:
-        pi *= mdp.applicable.T.reshape((1, A, S) + (1,) * len(log_pi.shape[3:]))
-    # broadcast shapes: states [S, N, *B], joint [A, S, N, *B]
-    Es = obs.state_ev.reshape(obs.state_ev.shape + (1,) * nb)  # [H+1, S, N, 1..]
-    Ga = obs.action_ev.reshape((H, A, 1, N) + (1,) * nb)  # [H, A, 1, N, 1..]
-    pit = pi.reshape((H, A, S, 1) + extra)  # [H, A, S, 1, *B]
+        pi *= mdp.applicable.T[None, :, :, None]
+    out = _segment_posterior(mdp, pi, obs)
+    if out is None:  # the scaled messages underflowed (extreme weights): redo it in log space
+        return _log_space_posterior(mdp, log_policy(), obs, budget)
+    occupancy, initial, ll_rows = out
+    log_lik = ll_rows[obs.index]
+    return Posterior(
+        feature_counts(mdp, occupancy.reshape((A, S) + extra)),
+        initial.reshape((S,) + extra),
+        log_lik.reshape((len(log_lik),) + extra),
+    )
 
-    alpha = np.empty((H + 1, S, N) + extra)
-    log_c = np.zeros((N,) + extra)
-    a0 = mdp.initial.reshape((S, 1) + (1,) * nb) * Es[0]
-    a0 = np.broadcast_to(a0, (S, N) + extra)
-    c = a0.sum(axis=0)
-    if not np.all(c > 0):
-        raise _impossible(c, 0, "state")
-    alpha[0] = a0 / c
-    log_c += np.log(c)
-    for t in range(H):
-        joint = pit[t] * Ga[t]
-        joint *= alpha[t][None]  # P(s_t, a_t, evidence so far), [A, S, N, *B]
-        nxt = mdp.push_forward(joint)
-        nxt *= Es[t + 1]
-        c = nxt.sum(axis=0)
-        if not np.all(c > 0):
-            c_action = joint.sum(axis=(0, 1))
-            if not np.all(c_action > 0):
-                raise _impossible(c_action, t, "action")
-            raise _impossible(c, t + 1, "state")
-        alpha[t + 1] = nxt / c
-        log_c += np.log(c)
 
-    # backward: X = pi * evidence(a) * E_T[evidence(s') beta'] ; beta = sum_a X ;
-    # posterior P(s_t, a_t | Y) = alpha_t(s) X(a, s) / sum_s alpha_t(s) beta_t(s)
-    occupancy = np.zeros((A, S) + extra)
-    beta = np.ones((S, N) + extra)
-    for t in range(H - 1, -1, -1):
-        X = mdp.expect_next(Es[t + 1] * beta)  # [A, S, N, *B]
-        X *= pit[t]
-        X *= Ga[t]
-        beta = X.sum(axis=0)
-        z = (alpha[t] * beta).sum(axis=0)
-        if not np.all(z > 0):
-            # the scaled messages underflowed (extreme weights): redo it in log space
-            return _log_space_posterior(mdp, log_pi, obs)
-        occupancy += np.einsum("asn...,sn...->as...", X, alpha[t] / z)
-        beta /= beta.max(axis=0)
-    occupancy /= N
-    initial = _smoothed_initial(alpha[0], beta)  # beta is now beta_0
-    return Posterior(feature_counts(mdp, occupancy), initial, log_c)
+def _row_owners(obs: Observations) -> np.ndarray:
+    """The first trajectory of each row (for error messages)."""
+    if obs.index is None:
+        return np.arange(obs.n_rows)
+    return np.unique(obs.index, return_index=True)[1]
+
+
+def _segment_posterior(mdp: MDP, pi: np.ndarray, obs: Observations):
+    """Occupancy ``[A, S, B]`` and initial posterior ``[S, B]`` (means over trajectories) and
+    log-likelihood per row ``[R, B]``; ``None`` when the scaled messages underflow."""
+    H = mdp.horizon
+    B = pi.shape[3]
+    Es = np.ascontiguousarray(np.moveaxis(obs.state_ev, 2, 0), dtype=float)  # [R, H+1, S]
+    Ga = np.ascontiguousarray(np.moveaxis(obs.action_ev, 2, 0), dtype=float)  # [R, H, A]
+    weight = obs.row_counts
+    owners = _row_owners(obs)
+    known = (Es > 0).sum(axis=2) == 1  # [R, H+1]: the state is known exactly
+    state = Es.argmax(axis=2)  # [R, H+1]: that state
+
+    # pieces between consecutive cut points (known states, and the two ends)
+    cut = known.copy()
+    cut[:, 0] = cut[:, H] = True
+    r_cut, t_cut = np.nonzero(cut)
+    same = r_cut[1:] == r_cut[:-1]
+    seg_r, seg_i, seg_j = r_cut[:-1][same], t_cut[:-1][same], t_cut[1:][same]
+    status, where, step, occupancy, initial, ll = _kernels.segment_posterior(
+        *mdp.csr_arrays()[:3], pi, mdp.initial, Es, Ga, weight, known, state,
+        seg_r.astype(np.int64), seg_i.astype(np.int64), seg_j.astype(np.int64),
+    )  # fmt: skip
+    if status == _kernels.UNDERFLOW:
+        return None
+    if status != _kernels.OK:
+        what = "action" if status == _kernels.IMPOSSIBLE_ACTION else "state"
+        raise _impossible(np.zeros(1), int(step), what, owners[where : where + 1])
+
+    rows0 = np.flatnonzero(known[:, 0])
+    if rows0.size:  # a known first state: its factor p0(s_0) e_0(s_0), a one-hot posterior
+        s0 = state[rows0, 0]
+        p = mdp.initial[s0] * Es[rows0, 0, s0]
+        if not np.all(p > 0):
+            raise _impossible(p, 0, "state", owners[rows0])
+        ll[rows0] += np.log(p)[:, None]
+        np.add.at(initial, s0, np.repeat(weight[rows0, None], B, axis=1))
+    N = weight.sum()
+    return occupancy / N, initial / N, ll
 
 
 def _segment_logsumexp(values: np.ndarray, starts: np.ndarray) -> np.ndarray:
@@ -112,15 +150,48 @@ def _segment_logsumexp(values: np.ndarray, starts: np.ndarray) -> np.ndarray:
         return shift + np.log(np.add.reduceat(np.exp(values - shift[seg]), starts, axis=0))
 
 
-def _log_space_posterior(mdp: MDP, log_pi: np.ndarray, obs: Observations) -> Posterior:
+def _log_space_posterior(
+    mdp: MDP, log_pi: np.ndarray, obs: Observations, memory_budget=None
+) -> Posterior:
+    """Forward-backward in log space (see :func:`_log_space_rows`), in chunks of rows whose
+    working arrays fit ``memory_budget``."""
+    obs = obs.collapsed()
+    nnz = mdp.csr_arrays()[0][-1]
+    B = int(np.prod(log_pi.shape[3:], dtype=int))
+    per_row = 8 * B * (6 * nnz + (mdp.horizon + 3) * mdp.n_states)
+    step = max(1, check_memory_budget(memory_budget) // per_row)
+    if step >= obs.n_rows:
+        return _log_space_rows(mdp, log_pi, obs)
+    parts, weights = [], []
+    for lo in range(0, obs.n_rows, step):
+        rows = np.arange(lo, min(lo + step, obs.n_rows))
+        w = obs.row_counts[rows]
+        sub = Observations(
+            obs.state_ev[:, :, rows], obs.action_ev[:, :, rows], obs.fully_observed,
+            obs.counts[rows], np.arange(len(rows)),
+        )  # fmt: skip
+        parts.append(_log_space_rows(mdp, log_pi, sub))
+        weights.append(w.sum())
+    total = sum(weights)
+    ll_rows = np.concatenate([p.log_likelihood for p in parts], axis=0)
+    return Posterior(
+        sum(p.features * w for p, w in zip(parts, weights, strict=True)) / total,
+        sum(p.initial * w for p, w in zip(parts, weights, strict=True)) / total,
+        ll_rows[obs.index],
+    )
+
+
+def _log_space_rows(mdp: MDP, log_pi: np.ndarray, obs: Observations) -> Posterior:
     """Forward-backward entirely in log space, over the non-zero transitions.
 
-    Slower than the scaled recursion (memory ``nnz x N x B``); used only when the
-    scaled messages underflow, which happens for weights of extreme magnitude.
+    Slower than the scaled recursion (memory ``nnz x R x B`` for ``R`` distinct rows); used
+    only when the scaled messages underflow, which happens for weights of extreme magnitude.
     """
     H, A, S = mdp.horizon, mdp.n_actions, mdp.n_states
     extra = log_pi.shape[3:]
-    N = obs.n_trajectories
+    obs = obs.collapsed()
+    N = obs.n_rows
+    weight = obs.row_counts
     lp = log_pi.reshape(H, A * S, 1, -1)  # [H, R, 1, B]
     B = lp.shape[-1]
     T = sp.coo_matrix(mdp.transition_flat)
@@ -156,12 +227,16 @@ def _log_space_posterior(mdp: MDP, log_pi: np.ndarray, obs: Observations) -> Pos
         ahead = _segment_logsumexp(vals, row_starts)  # [R, N, B] (every row has an entry)
         lX = ahead + lp[t] + lG[t]
         gamma = lX.reshape(A, S, N, B) + la[t][None] - log_lik[None, None]
-        occupancy += np.exp(gamma).sum(axis=2).reshape(A * S, B)
+        occupancy += np.einsum("asnb,n->asb", np.exp(gamma), weight).reshape(A * S, B)
         lb = _logsumexp0(lX.reshape(A, S, N, B))
     post0 = np.exp(la[0] + lb - log_lik[None])
-    occupancy = (occupancy / N).reshape((A, S) + extra)
-    initial = post0.mean(axis=1).reshape((S,) + extra)
-    return Posterior(feature_counts(mdp, occupancy), initial, log_lik.reshape((N,) + extra))
+    total = weight.sum()
+    occupancy = (occupancy / total).reshape((A, S) + extra)
+    initial = (np.einsum("snb,n->sb", post0, weight) / total).reshape((S,) + extra)
+    log_lik = log_lik[obs.index]
+    return Posterior(
+        feature_counts(mdp, occupancy), initial, log_lik.reshape((len(log_lik),) + extra)
+    )
 
 
 def _logsumexp0(x: np.ndarray) -> np.ndarray:
@@ -171,34 +246,48 @@ def _logsumexp0(x: np.ndarray) -> np.ndarray:
         return shift + np.log(np.exp(x - shift).sum(axis=0))
 
 
-def _smoothed_initial(alpha0: np.ndarray, beta0: np.ndarray) -> np.ndarray:
-    post = alpha0 * beta0
-    post /= post.sum(axis=0, keepdims=True)
-    return post.mean(axis=1)
-
-
-def posterior(mdp: MDP, weights, trajectories) -> Posterior:
+def posterior(mdp: MDP, weights, trajectories, *, memory_budget=None) -> Posterior:
     """Exact posterior feature expectations, initial-state posterior and log-likelihoods.
 
-    ``weights`` may be ``[K]`` or a batch ``[B, K]`` (e.g. EM restarts).
+    ``weights`` may be ``[K]`` or a batch ``[B, K]`` (e.g. EM restarts). Restarts and
+    trajectories are processed in chunks whose working arrays fit ``memory_budget`` bytes
+    (default :data:`DEFAULT_MEMORY_BUDGET`); one restart's policy ``[H, A, S]`` is the floor.
     """
     w = check_weights(mdp, weights, batch=True)
-    obs = as_observations(mdp, trajectories)
-    log_pi, _ = soft_backward(mdp, rewards(mdp, w))
-    return posterior_from_log_policy(mdp, log_pi, obs)
+    budget = check_memory_budget(memory_budget)
+    obs = as_observations(mdp, trajectories, collapse=True)
+    W = np.atleast_2d(w)
+    per_restart = 8 * 3 * mdp.horizon * mdp.n_actions * mdp.n_states
+    half = max(1, budget // 2)  # for the policies; the other half for the messages
+    step = max(1, half // per_restart)
+    parts = []
+    for lo in range(0, len(W), step):
+        r = rewards(mdp, W[lo : lo + step])
+        pi, _ = soft_backward_probs(mdp, r)
+        exact = lambda r=r: soft_backward(mdp, r)[0]  # noqa: E731
+        parts.append(_posterior_pi(mdp, pi, obs, pi.shape[3:], half, exact))
+    post = Posterior(
+        np.concatenate([p.features for p in parts], axis=0),
+        np.concatenate([p.initial for p in parts], axis=1),
+        np.concatenate([p.log_likelihood for p in parts], axis=1),
+    )
+    if w.ndim == 1:
+        return Posterior(post.features[0], post.initial[:, 0], post.log_likelihood[:, 0])
+    return post
 
 
-def expected_features(mdp: MDP, weights, trajectories=None) -> np.ndarray:
+def expected_features(mdp: MDP, weights, trajectories=None, *, memory_budget=None) -> np.ndarray:
     """Expected feature counts ``[K]``.
 
     Without ``trajectories``: ``sum_t E[phi(s_t, a_t)]`` under ``mdp.initial``, the
     soft policy of ``weights`` and ``T``. With ``trajectories``: the E-step of
     Sec. 3.3.1 (Eq. 5) — the mean over trajectories of the exact posterior
-    expectation of the feature counts given what was observed.
+    expectation of the feature counts given what was observed. ``memory_budget``:
+    see :func:`posterior`.
     """
     if trajectories is None:
-        return model_expected_features(mdp, weights)
-    return posterior(mdp, weights, trajectories).features
+        return model_expected_features(mdp, weights, memory_budget=memory_budget)
+    return posterior(mdp, weights, trajectories, memory_budget=memory_budget).features
 
 
 def observed_log_likelihood(mdp: MDP, weights, trajectories) -> float:
@@ -211,11 +300,14 @@ def empirical_initial(mdp: MDP, obs: Observations) -> np.ndarray:
     prior = mdp.initial[:, None] * obs.state_ev[0]
     z = prior.sum(axis=0)
     if not np.all(z > 0):
-        raise _impossible(z, 0, "state")
-    return (prior / z).mean(axis=1)
+        owners = None if obs.index is None else _row_owners(obs)
+        raise _impossible(z, 0, "state", owners)
+    weight = obs.row_counts
+    return (prior / z) @ weight / weight.sum()
 
 
 __all__ = [
+    "DEFAULT_MEMORY_BUDGET",
     "Posterior",
     "empirical_initial",
     "expected_features",

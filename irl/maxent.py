@@ -19,8 +19,16 @@ from scipy.optimize import minimize
 
 from .inference import empirical_initial
 from .mdp import MDP, check_weights
-from .planning import soft_solution
+from .planning import check_memory_budget, soft_solution
+from .selection import check_l2, cv_l2
 from .trajectory import Observations, as_observations
+from .validation import (
+    check_demonstrations,
+    check_finite_float,
+    check_positive_int,
+    check_reward_range,
+    check_seed,
+)
 
 
 @dataclass
@@ -33,6 +41,8 @@ class IRLResult:
     n_iterations: int = 0
     #: the feature counts the solver matched (empirical, or E-step)
     target_features: np.ndarray = field(default=None, repr=False)
+    #: the ridge used (the chosen one with ``l2="cv"``)
+    l2: float = 0.0
 
 
 def masked_mdp(mdp: MDP, visible) -> MDP:
@@ -57,26 +67,27 @@ def observed_feature_counts(mdp: MDP, obs: Observations) -> np.ndarray:
     counted only if it takes the same value for every candidate pair; otherwise
     that step is ignored for ``k`` -- the paper's "MaxEnt IRL" baseline.
     """
-    H, N = mdp.horizon, obs.n_trajectories
+    obs = obs.collapsed()  # identical trajectories: one row, counted by its weight
+    H, weight = mdp.horizon, obs.row_counts
     F = mdp.features
     if obs.fully_observed:
-        s = obs.state_ev[:H].argmax(axis=1)  # [H, N]
+        s = obs.state_ev[:H].argmax(axis=1)  # [H, R]
         a = obs.action_ev.argmax(axis=1)
-        return F[s, a].sum(axis=(0, 1)) / N
+        return F[s, a].sum(axis=0).T @ weight / weight.sum()
     total = np.zeros(mdp.n_features)
-    for n in range(N):
+    for n in range(obs.n_rows):
         for t in range(H):
             ss = np.flatnonzero(obs.state_ev[t, :, n])
             aa = np.flatnonzero(obs.action_ev[t, :, n])
             vals = F[np.ix_(ss, aa)].reshape(-1, mdp.n_features)
             known = vals.max(axis=0) == vals.min(axis=0)
-            total += np.where(known, vals[0], 0.0)
-    return total / N
+            total += weight[n] * np.where(known, vals[0], 0.0)
+    return total / weight.sum()
 
 
-def _dual_and_grad(mdp: MDP, W: np.ndarray, mu: np.ndarray, q0: np.ndarray, l2: float):
+def _dual_and_grad(mdp: MDP, W, mu, q0, l2: float, memory_budget=None):
     """Batched dual: ``W`` ``[B, K]``, ``mu`` ``[B, K]``, ``q0`` ``[S, B]``."""
-    V, mu_model = soft_solution(mdp, W, q0)
+    V, mu_model = soft_solution(mdp, W, q0, memory_budget)
     f = float(np.einsum("sb,sb->", q0, V[0]) - np.einsum("bk,bk->", W, mu))
     g = mu_model - mu
     if l2:
@@ -101,13 +112,15 @@ def solve_dual(
     tol: float = 1e-8,
     maxiter: int = 500,
     max_weight: float = MAX_WEIGHT,
+    memory_budget=None,
 ):
     """Minimise the MaxEnt dual for one (``mu [K]``) or a batch (``mu [B, K]``) of targets.
 
     ``q0`` is ``[S]`` or ``[S, B]``; ``w0`` the starting weights, same shape as ``mu``.
     L-BFGS-B within ``|w_k| <= max_weight``; stops when the largest projected
     gradient entry (a feature-count mismatch) is below ``tol`` or ``f`` stops
-    decreasing. Returns ``(weights, OptimizeResult)``.
+    decreasing. Returns ``(weights, OptimizeResult)``. ``memory_budget``: bytes for the
+    batch's policies (chunks of restarts, :func:`irl.planning.soft_solution`).
     """
     mu = np.atleast_2d(np.asarray(mu, dtype=float))
     B, K = mu.shape
@@ -116,7 +129,7 @@ def solve_dual(
     w0 = np.atleast_2d(np.asarray(w0, dtype=float)).reshape(B, K)
 
     def fun(x):
-        f, g = _dual_and_grad(mdp, x.reshape(B, K), mu, q0, l2)
+        f, g = _dual_and_grad(mdp, x.reshape(B, K), mu, q0, l2, memory_budget)
         return f, g.ravel()
 
     res = minimize(
@@ -136,10 +149,12 @@ def maxent_irl(
     visible=None,
     *,
     init=None,
-    l2: float = 0.0,
+    l2: float | str = 0.0,
     tol: float = 1e-8,
     maxiter: int = 500,
     max_weight: float = MAX_WEIGHT,
+    cv_seed: int = 0,
+    memory_budget=None,
 ) -> IRLResult:
     """Maximum causal entropy IRL from (partially) observed trajectories.
 
@@ -158,21 +173,41 @@ def maxent_irl(
         ``visible=None`` this is ordinary maximum causal entropy IRL.
     init : array ``[K]``, optional
         Starting weights (default zeros).
-    l2 : float
-        Optional ridge penalty ``l2/2 |w|^2`` (default 0).
+    l2 : float or "cv"
+        Optional ridge penalty ``l2/2 |w|^2`` (default 0). ``"cv"`` picks it from
+        :data:`irl.selection.L2_GRID` by 5-fold held-out observed-data log-likelihood of
+        the (masked) model, folds drawn with ``cv_seed`` (:func:`irl.selection.cv_l2`).
     tol : float
         Stop when every feature-count mismatch is below ``tol`` (L-BFGS ``gtol``).
     max_weight : float
         Box bound on each weight (see :data:`MAX_WEIGHT`).
+    memory_budget : int, optional
+        Bytes of working memory for the model expectation (see :func:`irl.posterior`).
 
     Returns
     -------
     IRLResult with ``.weights`` (signed).
     """
-    obs = as_observations(mdp, trajectories)
+    l2 = check_l2(l2)
+    cv_seed = check_seed("cv_seed", cv_seed)
+    tol = check_finite_float("tol", tol, low=0.0)
+    maxiter = check_positive_int("maxiter", maxiter)
+    max_weight = check_finite_float("max_weight", max_weight, low=0.0, strict=True)
+    check_memory_budget(memory_budget)
+    check_reward_range(mdp, max_weight)
+    if l2 != "cv":  # identical trajectories: one weighted row (the folds of cv need all)
+        trajectories = as_observations(mdp, trajectories, collapse=True)
+    obs = check_demonstrations(mdp, trajectories)
     learn = masked_mdp(mdp, visible)
     mu = observed_feature_counts(learn, obs)
     q0 = empirical_initial(mdp, obs)
     w0 = np.zeros(mdp.n_features) if init is None else check_weights(mdp, init)
-    W, res = solve_dual(learn, mu, q0, w0, l2=l2, tol=tol, maxiter=maxiter, max_weight=max_weight)
-    return IRLResult(W[0], bool(res.success), str(res.message), int(res.nit), mu)
+    if check_l2(l2) == "cv":
+        def fit(train, lam):
+            return maxent_irl(learn, train, init=w0, l2=lam, tol=tol, maxiter=maxiter,
+                              max_weight=max_weight).weights
+
+        l2, _ = cv_l2(fit, learn, obs, seed=cv_seed)
+    W, res = solve_dual(learn, mu, q0, w0, l2=l2, tol=tol, maxiter=maxiter, max_weight=max_weight,
+                        memory_budget=memory_budget)  # fmt: skip
+    return IRLResult(W[0], bool(res.success), str(res.message), int(res.nit), mu, l2=float(l2))

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from .validation import as_real_array, check_positive_int, check_real_sparse
+
 _ROW_TOL = 1e-8
 
 
@@ -27,6 +29,9 @@ class MDP:
         ``transition`` for inapplicable pairs must still be distributions (they
         are never used).
 
+    The arrays are copied (the caller's are never changed); complex or non-numeric
+    entries are refused rather than cast.
+
     Notes
     -----
     Internally everything is stored action-major (row ``a*S + s``), so that
@@ -47,7 +52,7 @@ class MDP:
 
         if applicable is None:
             applicable = np.ones((n_states, n_actions), dtype=bool)
-        applicable = np.asarray(applicable)
+        applicable = np.array(applicable)
         if applicable.shape != (n_states, n_actions):
             raise ValueError(
                 f"applicable must have shape [S, A]=({n_states}, {n_actions}), "
@@ -66,11 +71,13 @@ class MDP:
         # action-major copies used by the algorithms
         self._log_mask = np.where(applicable.T, 0.0, -np.inf)  # [A, S]
         self._all_applicable = bool(applicable.all())
+        self._csr = None  # (indptr, indices, data) for the compiled kernels, built on first use
 
     def _set_features(self, features: np.ndarray) -> None:
         self.features = features
         self.n_features = features.shape[2]
         self._F = np.ascontiguousarray(features.transpose(1, 0, 2).reshape(-1, self.n_features))
+        self._feature_scale = np.abs(features).max(axis=(0, 1))
 
     # ------------------------------------------------------------------ validation
     def _validate_transition(self, transition):
@@ -81,7 +88,8 @@ class MDP:
                     f"sparse transition must have shape (S*A, S)=({S * A}, {S}), "
                     f"got {transition.shape}"
                 )
-            T = sp.csr_matrix(transition, dtype=float)
+            check_real_sparse("transition", transition)
+            T = sp.csr_matrix(transition, dtype=float, copy=True)  # never touch the caller's
             T.sum_duplicates()
             if not np.all(np.isfinite(T.data)):
                 raise ValueError("transition contains NaN or inf")
@@ -93,7 +101,7 @@ class MDP:
             T = T[order]
             rows = rows[order]
         else:
-            T = np.asarray(transition, dtype=float)
+            T = as_real_array("transition", transition)
             if T.shape != (S, A, S):
                 raise ValueError(
                     f"transition must have shape [S, A, S]=({S}, {A}, {S}), got {T.shape}"
@@ -125,9 +133,28 @@ class MDP:
         return self._T
 
     @property
+    def feature_scale(self) -> np.ndarray:
+        """``max_{s,a} |phi_k(s, a)|`` for each feature, ``[K]``."""
+        return self._feature_scale
+
+    @property
     def log_mask(self) -> np.ndarray:
         """``[A, S]``: 0 where an action is applicable, ``-inf`` where it is not."""
         return self._log_mask
+
+    def csr_arrays(self):
+        """``(indptr, indices, data)`` of the action-major transitions (int64, int64, float64)
+        and the ``[A, S]`` applicability, for :mod:`irl._kernels` (cached; zeros dropped)."""
+        if self._csr is None:
+            T = sp.csr_matrix(self._T, copy=True)
+            T.eliminate_zeros()
+            self._csr = (
+                T.indptr.astype(np.int64),
+                T.indices.astype(np.int64),
+                np.ascontiguousarray(T.data, dtype=np.float64),
+                np.ascontiguousarray(self.applicable.T),
+            )
+        return self._csr
 
     @property
     def all_applicable(self) -> bool:
@@ -199,7 +226,7 @@ class MDP:
 
 def _check_features(features, n_states: int | None = None, n_actions: int | None = None):
     """``features`` as a finite float array ``[S, A, K]`` (``S``, ``A`` checked when given)."""
-    features = np.asarray(features, dtype=float)
+    features = as_real_array("features", features, copy=True)
     if features.ndim != 3:
         raise ValueError(f"features must have shape [S, A, K], got shape {features.shape}")
     if min(features.shape) < 1:
@@ -215,7 +242,7 @@ def _check_features(features, n_states: int | None = None, n_actions: int | None
 
 
 def _check_initial(initial, n_states: int) -> np.ndarray:
-    initial = np.asarray(initial, dtype=float)
+    initial = as_real_array("initial", initial, copy=True)
     if initial.shape != (n_states,):
         raise ValueError(f"initial must have shape [S]=({n_states},), got {initial.shape}")
     if not np.all(np.isfinite(initial)) or np.any(initial < 0):
@@ -226,16 +253,16 @@ def _check_initial(initial, n_states: int) -> np.ndarray:
 
 
 def _check_horizon(horizon) -> int:
-    if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)):
-        raise ValueError(f"horizon must be an integer, got {horizon!r}")
-    if horizon < 1:
-        raise ValueError(f"horizon must be >= 1, got {horizon}")
-    return int(horizon)
+    return check_positive_int("horizon", horizon)
 
 
 def check_weights(mdp: MDP, weights, batch: bool = False) -> np.ndarray:
-    """Validate a weight vector ``[K]`` (or ``[B, K]`` with ``batch``)."""
-    w = np.asarray(weights, dtype=float)
+    """Validate a weight vector ``[K]`` (or ``[B, K]`` with ``batch``).
+
+    Finite, real, and small enough that the rewards ``w . phi`` summed over the horizon
+    stay within the float range.
+    """
+    w = as_real_array("weights", weights)
     ok_shape = w.shape == (mdp.n_features,) or (
         batch and w.ndim == 2 and w.shape[1] == mdp.n_features
     )
@@ -244,4 +271,22 @@ def check_weights(mdp: MDP, weights, batch: bool = False) -> np.ndarray:
         raise ValueError(f"weights must have shape {want} with K={mdp.n_features}, got {w.shape}")
     if not np.all(np.isfinite(w)):
         raise ValueError("weights contain NaN or inf")
+    _check_rewards_finite(mdp, w)
     return w
+
+
+def _check_rewards_finite(mdp: MDP, w: np.ndarray) -> None:
+    """Refuse weights whose rewards (or values over ``H`` steps) overflow."""
+    H, slack = mdp.horizon, np.log(mdp.n_actions) + 1.0
+    with np.errstate(over="ignore", invalid="ignore"):
+        bound = np.abs(np.atleast_2d(w)) @ mdp.feature_scale  # >= max |w . phi| per row
+        if np.all(np.isfinite(H * (bound + slack))):
+            return
+        r = np.abs(mdp.features_flat @ np.atleast_2d(w).T).max(axis=0)
+        if np.all(np.isfinite(H * (r + slack))):
+            return
+    raise ValueError(
+        f"rewards w . phi overflow: weights up to {np.abs(w).max():.3g} with features up to "
+        f"{mdp.feature_scale.max():.3g} give |w . phi| (or its sum over the horizon H={H}) "
+        "beyond the float range"
+    )

@@ -7,9 +7,30 @@ Public functions return the conventional ``[H, S, A]`` / ``[H, S]`` layouts.
 
 from __future__ import annotations
 
-import numpy as np
+import weakref
 
+import numpy as np
+import scipy.sparse as sp
+
+from . import _kernels
 from .mdp import MDP, check_weights
+from .validation import check_policy
+
+#: Default working-memory budget (bytes) of the E-step and the model expectation: trajectories
+#: and restarts are processed in chunks sized so that the temporary arrays stay within it.
+DEFAULT_MEMORY_BUDGET = 256 * 2**20
+
+
+def check_memory_budget(memory_budget) -> int:
+    """``memory_budget`` in bytes (``None``: :data:`DEFAULT_MEMORY_BUDGET`)."""
+    if memory_budget is None:
+        return DEFAULT_MEMORY_BUDGET
+    if isinstance(memory_budget, bool) or not isinstance(memory_budget, (int, float, np.number)):
+        raise TypeError(f"memory_budget must be a number of bytes, got {memory_budget!r}")
+    if not np.isfinite(memory_budget) or memory_budget <= 0:
+        raise ValueError(f"memory_budget must be a positive number of bytes, got {memory_budget}")
+    return int(memory_budget)
+
 
 
 def rewards(mdp: MDP, weights: np.ndarray) -> np.ndarray:
@@ -29,6 +50,54 @@ def _mask(mdp: MDP, ndim_extra: int) -> np.ndarray | None:
     return mdp.log_mask.reshape(mdp.log_mask.shape + (1,) * ndim_extra)
 
 
+#: Dense transitions with more entries than this are planned with numpy (BLAS); sparse ones,
+#: and small dense ones, with the compiled kernels of :mod:`irl._kernels`.
+DENSE_KERNEL_LIMIT = 1 << 20
+
+
+def compiled(mdp: MDP) -> bool:
+    """True when the planning passes of ``mdp`` run in the compiled kernels."""
+    return mdp.sparse or mdp.n_states**2 * mdp.n_actions <= DENSE_KERNEL_LIMIT
+
+
+#: Transitions are planned in padded-row (ELL) form when padding every row to the longest
+#: adds at most this factor to the stored entries (the sweeps then vectorise).
+ELL_PADDING_LIMIT = 2.0
+
+_ELL_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _ell(M: sp.csr_matrix):
+    """``(idx int32, dat float64, W)``: ``M`` in the slot-major ELL form of
+    :func:`irl._kernels._ell_product`, or ``None`` when that pads too much."""
+    n = M.shape[0]
+    counts = np.diff(M.indptr)
+    W = int(counts.max()) if n else 0
+    if W == 0 or W * n > ELL_PADDING_LIMIT * M.nnz or M.shape[1] >= 2**31:
+        return None
+    slot = np.arange(M.nnz) - np.repeat(M.indptr[:-1], counts)
+    rows = np.repeat(np.arange(n), counts)
+    idx = np.zeros((W, n), dtype=np.int32)
+    dat = np.zeros((W, n))
+    idx[slot, rows] = M.indices
+    dat[slot, rows] = M.data
+    return idx.ravel(), dat.ravel(), W
+
+
+def ell_arrays(mdp: MDP):
+    """The ELL forms of ``T`` (rows ``a*S + s``) and of ``T^T`` (rows ``s'``) and the flat
+    ``[A*S]`` applicability, for the single-reward kernels; ``None`` where either pads too
+    much (then the CSR kernels run). Cached per MDP."""
+    if mdp not in _ELL_CACHE:
+        indptr, indices, data, applicable = mdp.csr_arrays()
+        T = sp.csr_matrix((data, indices, indptr), shape=(len(indptr) - 1, mdp.n_states))
+        fwd, back = _ell(T), _ell(T.T.tocsr())
+        _ELL_CACHE[mdp] = (
+            None if fwd is None or back is None else (fwd, back, applicable.reshape(-1))
+        )
+    return _ELL_CACHE[mdp]
+
+
 def soft_backward(mdp: MDP, rewards: np.ndarray):
     """Soft value iteration on rewards ``[A, S, ...]``.
 
@@ -36,6 +105,41 @@ def soft_backward(mdp: MDP, rewards: np.ndarray):
     ``log pi_t = Q_t - V_t`` (Ziebart 2010, maximum causal entropy).
     Returns ``log_pi`` ``[H, A, S, ...]`` and ``V`` ``[H+1, S, ...]``.
     """
+    if compiled(mdp):
+        _, log_pi, V = _soft_kernel(mdp, rewards, True)
+        return log_pi, V
+    return soft_backward_numpy(mdp, rewards)
+
+
+def _soft_kernel(mdp: MDP, rewards: np.ndarray, want_log: bool):
+    H, A, S = mdp.horizon, mdp.n_actions, mdp.n_states
+    ell = ell_arrays(mdp) if rewards.ndim == 2 else None
+    if ell is not None:
+        (idx, dat, W), _, applicable = ell
+        r = np.ascontiguousarray(rewards.reshape(-1), dtype=float)
+        pi, log_pi, V = _kernels.soft_backward1(idx, dat, W, r, applicable, S, H, want_log)
+        return pi.reshape(H, A, S), log_pi.reshape(H, A, S) if want_log else None, V
+    r = np.ascontiguousarray(rewards.reshape(A, S, -1), dtype=float)
+    indptr, indices, data, applicable = mdp.csr_arrays()
+    pi, log_pi, V = _kernels.soft_backward(indptr, indices, data, r, applicable, H, want_log)
+    shape = (H,) + rewards.shape
+    return pi.reshape(shape), log_pi.reshape(shape) if want_log else None, V.reshape(
+        (H + 1, S) + rewards.shape[2:]
+    )
+
+
+def soft_backward_probs(mdp: MDP, rewards: np.ndarray):
+    """:func:`soft_backward` returning the policy as probabilities ``pi [H, A, S, ...]``
+    (0 where inapplicable) and ``V``; what the forward passes use."""
+    if compiled(mdp):
+        pi, _, V = _soft_kernel(mdp, rewards, False)
+        return pi, V
+    log_pi, V = soft_backward_numpy(mdp, rewards)
+    return np.exp(log_pi), V
+
+
+def soft_backward_numpy(mdp: MDP, rewards: np.ndarray):
+    """:func:`soft_backward` in numpy (dense BLAS products; the reference of the kernel)."""
     H = mdp.horizon
     extra = rewards.shape[2:]
     mask = _mask(mdp, len(extra))
@@ -58,6 +162,24 @@ def forward_occupancy(mdp: MDP, policy: np.ndarray, initial: np.ndarray) -> np.n
 
     ``policy`` is ``pi[t, a, s, ...]`` (probabilities), ``initial`` ``[S, ...]``.
     """
+    ell = ell_arrays(mdp) if compiled(mdp) and policy.ndim == 3 else None
+    if ell is not None:
+        H, A, S = policy.shape
+        pi = np.ascontiguousarray(policy.reshape(H, A * S), dtype=float)
+        d0 = np.ascontiguousarray(initial, dtype=float)
+        return _kernels.forward_occupancy1(*ell[1], pi, d0).reshape(A, S)
+    if compiled(mdp):
+        shape = policy.shape[1:]
+        H, A, S = policy.shape[:3]
+        pi = np.ascontiguousarray(policy.reshape(H, A, S, -1), dtype=float)
+        d0 = np.broadcast_to(np.asarray(initial, dtype=float).reshape(S, -1), (S, pi.shape[3]))
+        occ = _kernels.forward_occupancy(*mdp.csr_arrays()[:3], pi, np.ascontiguousarray(d0))
+        return occ.reshape(shape)
+    return forward_occupancy_numpy(mdp, policy, initial)
+
+
+def forward_occupancy_numpy(mdp: MDP, policy: np.ndarray, initial: np.ndarray) -> np.ndarray:
+    """:func:`forward_occupancy` in numpy (the reference of the kernel)."""
     d = np.asarray(initial, dtype=float)
     occupancy = np.zeros(policy.shape[1:])
     for t in range(mdp.horizon):
@@ -91,33 +213,51 @@ def soft_values(mdp: MDP, weights) -> np.ndarray:
     return soft_backward(mdp, rewards(mdp, w))[1]
 
 
-def soft_solution(mdp: MDP, weights: np.ndarray, initial: np.ndarray):
+def soft_solution(mdp: MDP, weights: np.ndarray, initial: np.ndarray, memory_budget=None):
     """Soft values ``V [H+1, S, ...]`` and the soft policy's feature counts from ``initial``.
 
     ``weights`` ``[K]`` (``initial`` ``[S]``) or a batch ``[B, K]`` (``initial`` ``[S, B]``);
-    the counts are ``[K]`` or ``[B, K]``. Unvalidated: the public functions check first.
+    the counts are ``[K]`` or ``[B, K]``. A batch is planned in chunks of restarts whose
+    policies fit ``memory_budget`` bytes. Unvalidated: the public functions check first.
     """
-    log_pi, V = soft_backward(mdp, rewards(mdp, weights))
-    return V, feature_counts(mdp, forward_occupancy(mdp, np.exp(log_pi), initial))
+    if np.ndim(weights) == 2:
+        per_restart = 8 * 3 * mdp.horizon * mdp.n_actions * mdp.n_states
+        step = max(1, check_memory_budget(memory_budget) // per_restart)
+        if step < len(weights):
+            parts = [
+                soft_solution(mdp, weights[lo : lo + step], initial[:, lo : lo + step])
+                for lo in range(0, len(weights), step)
+            ]
+            return (
+                np.concatenate([p[0] for p in parts], axis=-1),
+                np.concatenate([p[1] for p in parts], axis=0),
+            )
+    pi, V = soft_backward_probs(mdp, rewards(mdp, weights))
+    return V, feature_counts(mdp, forward_occupancy(mdp, pi, initial))
 
 
-def model_expected_features(mdp: MDP, weights, initial=None) -> np.ndarray:
+def model_expected_features(mdp: MDP, weights, initial=None, memory_budget=None) -> np.ndarray:
     """``sum_t E[phi(s_t, a_t)]`` under the soft policy, from ``initial`` (default the MDP's)."""
     w = check_weights(mdp, weights, batch=True)
     p0 = mdp.initial if initial is None else initial
     if w.ndim == 2 and np.ndim(p0) == 1:
         p0 = np.repeat(np.asarray(p0)[:, None], w.shape[0], axis=1)
-    return soft_solution(mdp, w, p0)[1]
+    return soft_solution(mdp, w, p0, memory_budget)[1]
 
 
 def causal_entropy(mdp: MDP, weights) -> float:
     """Causal entropy ``E[-sum_t log pi_t(a_t|s_t)]`` of the soft policy from ``mdp.initial``.
 
-    Closed form ``p0 . V_0 - w . mu(w)`` (telescoping the soft Bellman equation).
+    The expected surprise ``-log pi`` (from the log-softmax of :func:`soft_backward`) is
+    summed backwards like a reward, so every term is non-negative and the result stays in
+    ``[0, H log A]`` for weights of any size. (The closed form ``p0 . V_0 - w . mu(w)`` is
+    equal but is a difference of two huge numbers when ``|w|`` is large.)
     """
     w = check_weights(mdp, weights)
-    V, mu = soft_solution(mdp, w, mdp.initial)
-    return float(mdp.initial @ V[0] - w @ mu)
+    log_pi, _ = soft_backward(mdp, rewards(mdp, w))
+    pi = np.exp(log_pi)
+    surprise = np.where(pi > 0, -log_pi, 0.0)  # [H, A, S]; 0 where an action is never taken
+    return float(mdp.initial @ _evaluate(mdp, pi, surprise))
 
 
 def hard_backward(mdp: MDP, rewards: np.ndarray):
@@ -173,34 +313,19 @@ def optimal_policy(mdp: MDP, weights, atol: float = 1e-9) -> np.ndarray:
 def policy_value(mdp: MDP, weights, policy) -> np.ndarray:
     """Value ``V_0[s]`` of a policy under reward ``weights``.
 
-    ``policy`` is deterministic ``[H, S]`` (action indices) or stochastic ``[H, S, A]``.
+    ``policy`` is deterministic ``[H, S]`` (action indices) or stochastic ``[H, S, A]``
+    (checked by :func:`irl.validation.check_policy`).
     """
     w = check_weights(mdp, weights)
-    H, S, A = mdp.horizon, mdp.n_states, mdp.n_actions
-    policy = np.asarray(policy)
-    if policy.shape == (H, S):
-        if not np.issubdtype(policy.dtype, np.integer):
-            raise ValueError("a deterministic policy must hold integer action indices")
-        if policy.min() < 0 or policy.max() >= A:
-            raise ValueError(f"policy actions must be in [0, {A})")
-        probs = one_hot_policy(policy, A, axis=1)
-    elif policy.shape == (H, S, A):
-        probs = policy.transpose(0, 2, 1).astype(float)
-        if np.any(probs < 0) or np.any(np.abs(probs.sum(axis=1) - 1) > 1e-8):
-            raise ValueError("stochastic policy rows must be distributions over actions")
-    else:
-        raise ValueError(
-            f"policy must have shape [H, S]=({H}, {S}) or [H, S, A], got {policy.shape}"
-        )
-    if not mdp.all_applicable:
-        used = probs.sum(axis=0) > 0
-        bad = np.argwhere(used & ~mdp.applicable.T)
-        if bad.size:
-            a, s = bad[0]
-            raise ValueError(f"policy takes inapplicable action {a} in state {s}")
-    r = rewards(mdp, w)
-    V = np.zeros(S)
+    return _evaluate(mdp, check_policy(mdp, policy), rewards(mdp, w))
+
+
+def _evaluate(mdp: MDP, probs: np.ndarray, reward: np.ndarray) -> np.ndarray:
+    """``V_0 [S]`` of the policy ``probs [H, A, S]`` for rewards ``[A, S]`` or ``[H, A, S]``."""
+    H = mdp.horizon
+    V = np.zeros(mdp.n_states)
     for t in range(H - 1, -1, -1):
+        r = reward[t] if reward.ndim == 3 else reward
         Q = r + mdp.expect_next(V) if t < H - 1 else r
         V = (probs[t] * Q).sum(axis=0)
     return V

@@ -7,6 +7,7 @@ import scipy.sparse as sp
 
 from .mdp import MDP
 from .trajectory import Trajectory
+from .validation import check_policy
 
 
 def sample_trajectories(mdp: MDP, policy, starts, rng: np.random.Generator) -> list[Trajectory]:
@@ -21,14 +22,10 @@ def sample_trajectories(mdp: MDP, policy, starts, rng: np.random.Generator) -> l
     ``rng.choice(entries, p=p / p.sum())`` would; with a single start per call the draws
     therefore come trajectory by trajectory.
     """
-    policy = np.asarray(policy)
     H, S, A = mdp.horizon, mdp.n_states, mdp.n_actions
-    if policy.shape not in ((H, S), (H, S, A)):
-        raise ValueError(
-            f"policy must be [H, S] or [H, S, A] with H={H}, S={S}, A={A}, got {policy.shape}"
-        )
-    if policy.ndim == 2 and not np.issubdtype(policy.dtype, np.integer):
-        raise ValueError("a deterministic policy must hold integer action indices")
+    # finite, non-negative, no all-zero row; actions in range (applicability: on the path)
+    check_policy(mdp, policy, normalised=False, applicable=False)
+    policy = np.asarray(policy)
     T = mdp.transition
     T = T.tocsr() if sp.issparse(T) else T.reshape(S * A, S)
     states = [[int(s)] for s in starts]

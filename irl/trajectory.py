@@ -41,7 +41,7 @@ class Trajectory:
     one from soft evidence instead.
     """
 
-    __slots__ = ("states", "actions", "_state_lik", "_action_lik")
+    __slots__ = ("states", "actions", "_state_lik", "_action_lik", "_log_scale")
 
     def __init__(self, states: Sequence, actions: Sequence):
         states, actions = list(states), list(actions)
@@ -56,16 +56,22 @@ class Trajectory:
         self.actions = tuple(_normalise_entry(a, "action", t) for t, a in enumerate(actions))
         self._state_lik = None
         self._action_lik = None
+        self._log_scale = 0.0
 
     @classmethod
     def from_likelihoods(cls, state_lik, action_lik) -> Trajectory:
         """Soft evidence: ``state_lik[t, s] = P(obs_t | s_t = s)``, ``action_lik[t, a]`` alike.
 
         Shapes ``[H+1, S]`` and ``[H, A]``; entries finite, non-negative, and no row all
-        zero. Rows need not sum to one (they are likelihoods, not posteriors).
+        zero. Rows need not sum to one (they are likelihoods, not posteriors), and their
+        scale is free: each row is stored divided by its largest entry, so that rows of
+        ``1e-320`` or ``1e300`` neither underflow nor overflow. Log-likelihoods are those
+        of the normalised rows; :attr:`log_scale` is what the given rows would add.
         """
-        state_lik = np.array(state_lik, dtype=float)
-        action_lik = np.array(action_lik, dtype=float)
+        from .validation import as_real_array
+
+        state_lik = as_real_array("state_lik", state_lik, copy=True)
+        action_lik = as_real_array("action_lik", action_lik, copy=True)
         if state_lik.ndim != 2 or action_lik.ndim != 2:
             raise ValueError("state_lik must be [H+1, S] and action_lik [H, A]")
         if state_lik.shape[0] != action_lik.shape[0] + 1 or action_lik.shape[0] < 1:
@@ -73,16 +79,26 @@ class Trajectory:
                 f"state_lik needs one more row than action_lik, got {state_lik.shape[0]} "
                 f"and {action_lik.shape[0]}"
             )
+        log_scale = 0.0
         for name, lik in (("state_lik", state_lik), ("action_lik", action_lik)):
             if not np.all(np.isfinite(lik)) or np.any(lik < 0):
                 raise ValueError(f"{name} must be finite and non-negative")
-            dead = np.flatnonzero(lik.sum(axis=1) == 0)
+            top = lik.max(axis=1)
+            dead = np.flatnonzero(top == 0)
             if dead.size:
                 raise ValueError(f"{name} row {int(dead[0])} is all zero (impossible observation)")
+            lik /= top[:, None]
+            log_scale += float(np.log(top).sum())
         traj = cls([None] * state_lik.shape[0], [None] * action_lik.shape[0])
         traj._state_lik = state_lik
         traj._action_lik = action_lik
+        traj._log_scale = log_scale
         return traj
+
+    @property
+    def log_scale(self) -> float:
+        """``log`` of the factor the stored likelihoods were divided by (0 unless soft)."""
+        return self._log_scale
 
     @property
     def horizon(self) -> int:
@@ -141,38 +157,106 @@ def _evidence(entries, n: int, kind: str, index: int) -> np.ndarray:
 class Observations:
     """Evidence of ``N`` trajectories stacked for vectorised forward-backward.
 
-    ``state_ev`` is ``[H+1, S, N]``, ``action_ev`` ``[H, A, N]``.
+    ``state_ev`` is ``[H+1, S, R]``, ``action_ev`` ``[H, A, R]``: one column per row. Without
+    ``index`` the rows are the ``N`` trajectories; a collapsed set (:meth:`collapsed`) keeps
+    each distinct observation sequence once, ``index [N]`` naming each trajectory's row and
+    ``counts [R]`` how many trajectories share it.
     """
 
     state_ev: np.ndarray
     action_ev: np.ndarray
     fully_observed: bool
+    counts: np.ndarray | None = None
+    index: np.ndarray | None = None
 
     @property
     def n_trajectories(self) -> int:
+        return self.state_ev.shape[2] if self.index is None else len(self.index)
+
+    @property
+    def n_rows(self) -> int:
         return self.state_ev.shape[2]
 
+    @property
+    def row_counts(self) -> np.ndarray:
+        """Trajectories per row ``[R]`` (float; all ones unless collapsed)."""
+        if self.counts is None:
+            return np.ones(self.n_rows)
+        return self.counts.astype(float)
 
-def as_observations(mdp, trajectories) -> Observations:
-    """Check ``trajectories`` against ``mdp`` and stack their evidence."""
+    def collapsed(self) -> Observations:
+        """The same evidence with identical trajectories merged into one weighted row."""
+        if self.index is not None:
+            return self
+        R = self.n_rows
+        rows: dict[bytes, int] = {}
+        index = np.empty(R, dtype=np.intp)
+        step = max(1, (1 << 22) // max(1, self.state_ev[:, :, 0].size))  # ~32 MB per block
+        for lo in range(0, R, step):
+            hi = min(R, lo + step)
+            se = np.ascontiguousarray(np.moveaxis(self.state_ev[:, :, lo:hi], 2, 0))
+            ae = np.ascontiguousarray(np.moveaxis(self.action_ev[:, :, lo:hi], 2, 0))
+            for i in range(hi - lo):
+                key = se[i].tobytes() + ae[i].tobytes()
+                index[lo + i] = rows.setdefault(key, len(rows))
+        first = np.unique(index, return_index=True)[1]
+        return Observations(
+            _rows_last(np.moveaxis(self.state_ev, 2, 0)[first]),
+            _rows_last(np.moveaxis(self.action_ev, 2, 0)[first]),
+            self.fully_observed,
+            np.bincount(index, minlength=len(first)),
+            index,
+        )
+
+
+def _rows_last(rows: np.ndarray) -> np.ndarray:
+    """``[R, ...]`` as the ``[..., R]`` view the algorithms index."""
+    return np.moveaxis(rows, 0, -1)
+
+
+def as_observations(mdp, trajectories, collapse: bool = False) -> Observations:
+    """Check ``trajectories`` against ``mdp`` and stack their evidence.
+
+    With ``collapse``, identical trajectories share one weighted row
+    (:meth:`Observations.collapsed`); their evidence is built once.
+    """
     if isinstance(trajectories, Observations):
         obs = trajectories
         if obs.state_ev.shape[:2] != (mdp.horizon + 1, mdp.n_states):
             raise ValueError("observations were prepared for another MDP")
-        return obs
+        return obs.collapsed() if collapse else obs
     if isinstance(trajectories, Trajectory):
         trajectories = [trajectories]
     trajectories = list(trajectories) if isinstance(trajectories, Iterable) else None
     if not trajectories:
         raise ValueError("need a non-empty list of Trajectory objects")
     H = mdp.horizon
-    state_ev = np.empty((H + 1, mdp.n_states, len(trajectories)))
-    action_ev = np.empty((H, mdp.n_actions, len(trajectories)))
-    for i, traj in enumerate(trajectories):
+    index = np.arange(len(trajectories))
+    if collapse:
+        rows: dict = {}
+        for i, traj in enumerate(trajectories):
+            key = (
+                (traj._state_lik.shape, traj._state_lik.tobytes(), traj._action_lik.tobytes())
+                if isinstance(traj, Trajectory) and traj.soft
+                else (traj.states, traj.actions)
+                if isinstance(traj, Trajectory)
+                else ("other", i)
+            )
+            index[i] = rows.setdefault(key, len(rows))
+    first = np.unique(index, return_index=True)[1]
+    # stored row-major ([R, H+1, S]) and exposed as [H+1, S, R]: each row's evidence is
+    # contiguous, which is how it is filled and how the compiled E-step reads it
+    state_rows = np.empty((len(first), H + 1, mdp.n_states))
+    action_rows = np.empty((len(first), H, mdp.n_actions))
+    for r, i in enumerate(first):
+        traj = trajectories[i]
         if not isinstance(traj, Trajectory):
             raise ValueError(f"trajectory {i} is a {type(traj).__name__}, not a Trajectory")
         if traj.horizon != H:
             raise ValueError(f"trajectory {i} has {traj.horizon} actions, the MDP's horizon is {H}")
-        state_ev[:, :, i], action_ev[:, :, i] = traj.evidence(mdp.n_states, mdp.n_actions, i)
-    full = all(t.fully_observed for t in trajectories)
-    return Observations(state_ev, action_ev, full)
+        state_rows[r], action_rows[r] = traj.evidence(mdp.n_states, mdp.n_actions, i)
+    state_ev, action_ev = _rows_last(state_rows), _rows_last(action_rows)
+    full = all(trajectories[i].fully_observed for i in first)
+    if not collapse:
+        return Observations(state_ev, action_ev, full)
+    return Observations(state_ev, action_ev, full, np.bincount(index), index)

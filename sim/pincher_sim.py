@@ -1,35 +1,41 @@
-"""The sorting task in MuJoCo: one active ball, motion primitives, physical measurement.
+"""The sorting task in MuJoCo: one active ball, AX-12A servos, motion primitives, clay dents.
 
 :class:`PincherSim` holds one compiled scene (robot + ``n`` balls; ball 0 is the active one,
 the others stay parked and asleep) and executes the seven MDP actions as motion primitives:
-min-jerk joint trajectories from the analytic IK (:mod:`sim.ik`), within the servo speed
-limit, plus a gripper command.
+min-jerk goal trajectories from the analytic IK (:mod:`sim.ik`) sent to the servos, plus a
+gripper goal and torque limit.
 
 ==============  ===============================================================  ===========
 action          primitive                                                        applicable
 ==============  ===============================================================  ===========
-GRAB_DEFAULT    descend, close with the default force limit, lift                TABLE, free
-GRAB_GENTLE     the same with the gentle force limit (same duration, paper 4.1)  TABLE, free
+GRAB_DEFAULT    descend over the ball, close at the default torque limit, lift   TABLE, free
+GRAB_GENTLE     the same with the gentle torque limit (same duration, paper 4.1)  TABLE, free
 MOVE_CENTER     carry to above the centre pad                                    TABLE, held
 MOVE_BIN1/2     carry to above bin 1 / bin 2                                     CENTER, held
 RELEASE_DEFAULT open quickly above the bin (the ball falls ~6 cm)                BIN1/2, held
 RELEASE_GENTLE  lower into the bin, open slowly, rise                            BIN1/2, held
 ==============  ===============================================================  ===========
 
-An action that is not applicable in the current state raises ``ValueError`` (see
-:func:`irl.domains.sorting.vocabulary.applicable_actions`). The MDP state is read from the physics,
-never from the MDP:
-``holding_ball`` = both finger pads touch the ball, ``ball_position`` from where the ball
-is (pick spot, centre pad, inside a bin's footprint, or else ``DROPPED``).
+Servos (models/pincher/README.md, "Servos"): the physics holds each AX-12A's speed loop
+(``velocity`` actuators: ctrl clamped to 6.18 rad/s, torque to 1.5 N m); this module runs the
+servo firmware's position loop every physics step: goal positions quantised to the goal
+register's 0.29 deg, ``ctrl = goal velocity + servo_gain (goal - q)``. The gripper closes on
+the ball until its torque limit stalls it: the squeeze is the torque-limit register
+(:func:`squeeze`), lower for the gentle grasp.
 
-Measurement: the largest contact normal force on the ball at every step (a ``maxforce``
-contact sensor). ``peak_force`` is the peak while the robot handles the ball (approach,
-pinch, carry, release and the landing in the bin after a release); ``damage`` = a soft ball
-whose ``peak_force`` crosses :attr:`SimConfig.damage_threshold` (hard balls never damage).
-``drop`` = a ball that stops touching both pads for :attr:`SimConfig.drop_steps` physics
-steps while held, before a release (or
-that a grasp knocks off the pick spot). After a drop the ball's fall and landing go to
-``drop_impact_force`` instead: the paper counts drops and damage separately.
+Closed loop: a grasp goes to where the ball is, as an overhead camera reports it (the ball's
+body position plus :attr:`Variability.camera_sd` noise), not to the nominal pick spot.
+
+Clay (:mod:`sim.clay`): a soft ball takes permanent dents from any contact whose pressure
+exceeds the yield stress; its geom becomes the dented ellipsoid (physics and rendering).
+Damage = the deepest dent deeper than :attr:`SimConfig.visible_dent`. Hard balls stay elastic.
+
+The MDP state is read from the physics: ``holding_ball`` = both finger pads touch the ball,
+``ball_position`` from where the ball is (the spot it is picked from, centre pad, inside a
+bin's footprint, or else ``DROPPED``). ``drop`` = a held ball that stops touching both pads for
+:attr:`SimConfig.drop_steps` physics steps before a release (or that a grasp knocks away).
+The outcome of a ball (sorted / misplaced / dropped, damaged) is :func:`sim.outcome.classify`
+of :meth:`PincherSim.handling`.
 """
 
 from __future__ import annotations
@@ -49,52 +55,82 @@ from irl.domains.sorting.vocabulary import (
     time_bin,
 )
 from sim import ik
+from sim.clay import Dents
+from sim.outcome import Handling
 from sim.scene import BALL_RADIUS, BALL_SPECS, BIN_FLOOR_TOP, ROBOT, Scene, build_scene
 
 #: min-jerk profile: peak velocity = 15/8 * distance / duration
 _MIN_JERK_PEAK = 1.875
+#: AX-12A goal-position register: 1024 steps over 300 deg (ROBOTIS e-manual)
+POSITION_STEP = np.deg2rad(300.0) / 1024
+#: AX-12A torque-limit register full scale (0..1023 of the stall torque)
+TORQUE_REGISTER_MAX = 1023
 
 
 @dataclass(frozen=True)
 class Variability:
-    """Seeded per-ball variation (what differs from one real grasp to the next).
+    """Seeded per-ball variation (what differs from one real grasp to the next; the physical
+    source of each range is in models/pincher/README.md, "Variability").
 
-    - ``mass_rel_sd``: ball mass, relative s.d. (hand-made clay balls, mixed hard balls);
-    - ``friction``: uniform range of the ball's sliding friction coefficient (surface, dust,
-      clay moisture); MuJoCo uses the larger of ball and pad, the pad's is low;
+    - ``friction_hard`` / ``friction_soft``: uniform range of the sliding friction of a hard
+      (solid plastic) / soft (plasticine) ball on the pads' rubber;
+    - ``mass_rel_sd``: ball mass, relative s.d.;
     - ``place_sd``: s.d. (m) of where the ball is put down around the pick spot (by hand);
-    - ``servo_sd``: s.d. (rad) of a per-ball offset on each arm servo (AX-12A resolution
-      0.29 deg, gear backlash, horn calibration);
-    - ``force_rel_sd``: relative s.d. of the gripper's torque-limited squeeze;
-    - ``mass_min_rel`` / ``force_min_rel``: floors on the drawn mass / squeeze, relative to
+    - ``servo_sd``: s.d. (rad) of a per-ball offset on each arm servo (horn calibration);
+    - ``force_rel_sd``: relative s.d. of the stall torque (supply voltage);
+    - ``camera_sd``: s.d. (m) of the overhead camera's error on the ball's centre (per axis);
+    - ``mass_min_rel`` / ``force_min_rel``: floors on the drawn mass / torque, relative to
       nominal (keep the normal draws physical).
     """
 
-    mass_rel_sd: float = 0.1
-    friction: tuple[float, float] = (0.2, 0.9)
+    friction_hard: tuple[float, float] = (0.5, 0.8)
+    friction_soft: tuple[float, float] = (0.6, 1.0)
+    mass_rel_sd: float = 0.05
     place_sd: float = 0.0025
-    servo_sd: float = 0.005
-    force_rel_sd: float = 0.1
+    servo_sd: float = POSITION_STEP
+    force_rel_sd: float = 0.05
+    camera_sd: float = 0.001
     mass_min_rel: float = 0.5
-    force_min_rel: float = 0.3
+    force_min_rel: float = 0.5
 
     @staticmethod
     def none() -> Variability:
         """No variation (deterministic nominal trials)."""
-        return Variability(0.0, (0.7, 0.7), 0.0, 0.0, 0.0)
+        return Variability((0.7, 0.7), (0.7, 0.7), 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+def squeeze(register: int, stall_torque: float = 1.5, crank: float = 0.0078) -> float:
+    """Per-finger squeeze (N) of the gripper servo at torque-limit ``register`` (0..1023):
+    ``register / 1023 * stall_torque / (2 * crank)`` (one horn drives both jaws through a
+    slider-crank of radius ``crank``)."""
+    if isinstance(register, bool) or not isinstance(register, (int, np.integer)):
+        raise TypeError(f"register must be an int, got {register!r}")
+    if not 0 <= register <= TORQUE_REGISTER_MAX:
+        raise ValueError(f"register must be in 0..{TORQUE_REGISTER_MAX}, got {register}")
+    return register / TORQUE_REGISTER_MAX * stall_torque / (2 * crank)
 
 
 @dataclass(frozen=True)
 class SimConfig:
-    """Task geometry, forces and limits (see models/pincher/README.md)."""
+    """Task geometry, servos, clay and limits (see models/pincher/README.md)."""
 
-    force_default: float = 1.0  # per-finger squeeze (N), default grasp
-    force_gentle: float = 0.15  # per-finger squeeze (N), gentle grasp
-    damage_threshold: float = 0.6  # soft ball: peak contact normal force (N) that deforms it
-    speed_limit: float = 3.09  # rad/s, half the AX-12A no-load speed (6.18 rad/s)
+    # servos (README "Servos")
+    stall_torque: float = 1.5  # N m, AX-12A at 12 V
+    crank: float = 0.0078  # m, gripper horn radius (slider-crank)
+    torque_default: int = 204  # torque-limit register, default grasp: 1/5 of stall
+    torque_gentle: int = 8  # torque-limit register, gentle grasp: half the visible-dent force
+    servo_gain: float = 50.0  # 1/s, firmware position loop: velocity per rad of error
+    moving_speed: float = 3.09  # rad/s, the speed the primitives plan with (half no-load)
+    # clay (README "Clay")
+    yield_stress: float = 5.0e4  # Pa, plasticine at room temperature
+    visible_dent: float = 5.0e-4  # m, the shallowest dent an inspector sees
+    dent_min: float = 2.0e-5  # m, dents shallower than this are not tracked
+    shape_min: float = 2.5e-4  # m, from this depth on the geom takes the dented shape
+    shape_min_axis: float = 0.3  # the dented shape's shortest semi-axis, at least this x R
+    # primitives
     z_carry: float = 0.08  # tool height while carrying (m above the table); also home
     z_grasp: float = BALL_RADIUS + 0.001  # tool height of the pinch: 1 mm above the ball centre
-    z_place: float = BIN_FLOOR_TOP + BALL_RADIUS + 0.002  # gentle placement: 2 mm above the floor
+    z_place: float = BIN_FLOOR_TOP + BALL_RADIUS + 0.002  # gentle placement: ball centre, 2 mm
     t_descend: float = 0.3  # s, grasp: carry height -> pinch height
     t_close: float = 0.35  # s, grasp: linear close of the jaws
     t_lift: float = 0.3  # s, grasp / gentle release: back up to the carry height
@@ -102,7 +138,7 @@ class SimConfig:
     t_after_open: float = 0.25  # s, default release: hold still while the ball falls
     t_place: float = 0.4  # s, gentle release: lower the ball into the bin
     t_open_slow: float = 0.35  # s, gentle release: linear opening of the jaws
-    t_min_move: float = 0.3  # s, shortest carry (the speed limit sets longer ones)
+    t_min_move: float = 0.3  # s, shortest carry (the moving speed sets longer ones)
     drop_steps: int = 5  # physics steps (10 ms at 2 ms) without a two-pad pinch = a drop
     settle_max: float = 2.0  # s, the longest wait for a released / dropped ball to rest
     settle_every: int = 5  # physics steps between checks of the ball's speed while settling
@@ -116,7 +152,18 @@ class SimConfig:
     near_xy: float = 0.03  # radius around the pick spot / centre pad that counts as there
     table_rest_z: float = 0.02  # below this a free ball at the pick spot lies on the table
     table_min_z: float = -0.005  # below this the ball fell past the table top
+    reach: tuple[float, float] = (0.08, 0.24)  # m, radii from the base a grasp can reach
     variability: Variability = field(default_factory=Variability)
+
+    @property
+    def force_default(self) -> float:
+        """Per-finger squeeze (N) of the default grasp."""
+        return squeeze(self.torque_default, self.stall_torque, self.crank)
+
+    @property
+    def force_gentle(self) -> float:
+        """Per-finger squeeze (N) of the gentle grasp."""
+        return squeeze(self.torque_gentle, self.stall_torque, self.crank)
 
 
 @dataclass
@@ -155,12 +202,13 @@ class Trace:
     qpos: list = field(default_factory=list)  # [nq] per sample, to re-render with mj_forward
     gripper_force: list = field(default_factory=list)
     ball_force: list = field(default_factory=list)
+    ball_shape: list = field(default_factory=list)  # [type, size x3, quat x4] of the ball geom
     events: list = field(default_factory=list)  # (time, text)
     body_names: list = field(default_factory=list)
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """``times [N]``, ``xpos [N, nbody, 3]``, ``xquat [N, nbody, 4]``,
-        ``qpos [N, nq]``, ``gripper_force [N]``, ``ball_force [N, nballs]``."""
+        """``times [N]``, ``xpos [N, nbody, 3]``, ``xquat [N, nbody, 4]``, ``qpos [N, nq]``,
+        ``gripper_force [N]``, ``ball_force [N, nballs]``, ``ball_shape [N, 8]``."""
         nb = len(self.xpos[0]) if self.xpos else len(self.body_names)
         nq = len(self.qpos[0]) if self.qpos else 0
         return {
@@ -170,12 +218,19 @@ class Trace:
             "qpos": np.asarray(self.qpos, dtype=float).reshape(len(self.qpos), nq),
             "gripper_force": np.asarray(self.gripper_force, dtype=float),
             "ball_force": np.asarray(self.ball_force, dtype=float),
+            "ball_shape": np.asarray(self.ball_shape, dtype=float).reshape(-1, 8),
         }
 
 
-def _min_jerk(n: int) -> np.ndarray:
+def _min_jerk(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Min-jerk position fraction [n] and its derivative per unit duration [n]."""
     tau = np.arange(1, n + 1) / n
-    return tau**3 * (10 - 15 * tau + 6 * tau**2)
+    return tau**3 * (10 - 15 * tau + 6 * tau**2), 30 * tau**2 * (1 - tau) ** 2
+
+
+def quantise(q: np.ndarray) -> np.ndarray:
+    """Goal positions as the AX-12A's goal register holds them (0.29 deg steps)."""
+    return np.round(np.asarray(q, dtype=float) / POSITION_STEP) * POSITION_STEP
 
 
 class PincherSim:
@@ -199,21 +254,30 @@ class PincherSim:
             self.bin_xy[k] = m.body_pos[b, :2].copy()
             q = m.body_quat[b]
             self.bin_yaw[k] = 2 * np.arctan2(q[3], q[0])
-        self._arm_act = np.arange(4)
         self._grip = s.gripper_actuator
+        self._arm_act = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR,
+                                                    f"{ROBOT}/{j}") for j in ik.JOINT_NAMES])
+        self._arm_q = np.asarray(s.arm_qpos, dtype=int)
+        self._tendon = int(m.actuator_trnid[self._grip, 0])
+        self._grip_act = int(m.actuator_actadr[self._grip])
         self._ball_q = int(s.ball_qpos[0])
         self._ball_v = int(s.ball_dof[0])
         self._ball_body = int(s.ball_body[0])
         self._ball_geom = int(s.ball_geom[0])
+        self._ball_sameframe = int(m.geom_sameframe[self._ball_geom])
         self._peak_adr = int(s.ball_sensor[0]) + 1  # the normal force after "found"
         self._left_adr, self._right_adr = (int(a) for a in s.pad_sensor[0])  # "found"
         self.q_home = self._above(self.pick_xy, self.config.z_carry)
-        self._open = float(m.actuator_ctrlrange[self._grip, 1])
-        self._closed = float(m.actuator_ctrlrange[self._grip, 0])
+        lo, hi = m.tendon_range[self._tendon] if m.tendon_limited[self._tendon] else (0.002,
+                                                                                        0.031)
+        self._open, self._closed = float(hi), float(lo)
+        cfg = self.config
+        self.dents = Dents(BALL_RADIUS, cfg.yield_stress, cfg.dent_min)
+        self._dent_force = 2 * np.pi * BALL_RADIUS * cfg.yield_stress * cfg.dent_min
         self._new_ball(None, None)
 
     def _new_ball(self, params: BallParams | None, trace: Trace | None) -> None:
-        """Per-ball bookkeeping: commands at home, no force seen, nothing dropped or released."""
+        """Per-ball bookkeeping: goals at home, no force seen, nothing dropped or released."""
         self.params = params
         self.trace = trace
         self._tick = -1
@@ -221,33 +285,56 @@ class PincherSim:
         self._g_cmd = self._open
         self._last_duration = 0.0
         self._held_expected = False
+        self._table_xy = self.pick_xy.copy()
         self.peak_force = 0.0
         self.drop_impact_force = 0.0
         self.dropped = False
+        self.drops = 0
+        self.drop_action: str | None = None
+        self._action: str | None = None
         self.released = False
+        self.dents.reset()
 
     # ------------------------------------------------------------------ setup
     def sample_params(self, ball_type: BallType, rng: np.random.Generator) -> BallParams:
         """Draw one ball's physical parameters from :attr:`SimConfig.variability`."""
         v = self.config.variability
-        nominal = BALL_SPECS[BallType(ball_type)].mass
+        t = BallType(ball_type)
+        nominal = BALL_SPECS[t].mass
         mass = nominal * max(v.mass_min_rel, 1 + v.mass_rel_sd * rng.standard_normal())
         return BallParams(
-            ball_type=BallType(ball_type),
+            ball_type=t,
             mass=float(mass),
-            friction=float(rng.uniform(*v.friction)),
+            friction=float(rng.uniform(*(v.friction_soft if t.soft else v.friction_hard))),
             place=self.pick_xy + v.place_sd * rng.standard_normal(2),
             servo_offset=v.servo_sd * rng.standard_normal(4),
             force_scale=float(max(v.force_min_rel, 1 + v.force_rel_sd * rng.standard_normal())),
         )
 
+    def _set_shape(self, size: np.ndarray | None = None, rot: np.ndarray | None = None) -> None:
+        """The ball geom: a sphere (no argument) or the dented ellipsoid."""
+        m, g = self.model, self._ball_geom
+        if size is None:
+            m.geom_type[g] = mujoco.mjtGeom.mjGEOM_SPHERE
+            m.geom_sameframe[g] = self._ball_sameframe
+            m.geom_size[g] = BALL_RADIUS
+            m.geom_quat[g] = (1, 0, 0, 0)
+            return
+        m.geom_type[g] = mujoco.mjtGeom.mjGEOM_ELLIPSOID
+        m.geom_sameframe[g] = 0  # the dented shape is turned within the body: use geom_quat
+        m.geom_size[g] = size
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rot).reshape(9))
+        m.geom_quat[g] = quat
+
     def reset_ball(self, ball_type: BallType | BallParams, rng: np.random.Generator | None = None,
                    trace: Trace | None = None) -> SortingState:
         """Home the arm (gripper open) and put a fresh ball of ``ball_type`` on the pick spot."""
+        rng = rng if rng is not None else np.random.default_rng()
         params = ball_type if isinstance(ball_type, BallParams) else self.sample_params(
-            ball_type, rng if rng is not None else np.random.default_rng())
+            ball_type, rng)
+        self._rng = rng
         m, d = self.model, self.data
-        mujoco.mj_resetDataKeyframe(m, d, self.home_keyframe)
         g, b = self._ball_geom, self._ball_body
         spec = BALL_SPECS[params.ball_type]
         m.geom_matid[g] = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_MATERIAL, spec.material)
@@ -255,14 +342,14 @@ class PincherSim:
         m.geom_friction[g, 0] = params.friction
         m.body_mass[b] = params.mass
         m.body_inertia[b] = 0.4 * params.mass * BALL_RADIUS**2  # solid sphere
+        self._set_shape()
         mujoco.mj_setConst(m, d)
         mujoco.mj_resetDataKeyframe(m, d, self.home_keyframe)
         d.qpos[self._ball_q:self._ball_q + 3] = (*params.place, BALL_RADIUS)
         d.qpos[self._ball_q + 3:self._ball_q + 7] = (1, 0, 0, 0)
-        d.qpos[self.scene.arm_qpos] = self.q_home + params.servo_offset
-        d.ctrl[self._arm_act] = self.q_home + params.servo_offset
-        d.ctrl[self._grip] = self._open
-        m.actuator_forcerange[self._grip] = (-self.config.force_default, self.config.force_default)
+        d.qpos[self._arm_q] = self.q_home + params.servo_offset
+        d.ctrl[:] = 0.0
+        self._set_torque_limit(self.config.torque_default, params)
         mujoco.mj_forward(m, d)
         self._new_ball(params, trace)
         if trace is not None and not trace.body_names:
@@ -271,6 +358,13 @@ class PincherSim:
         self._event(f"reset {params.ball_type.name} mass={params.mass * 1e3:.1f}g "
                     f"mu={params.friction:.2f}")
         return self.state()
+
+    def _set_torque_limit(self, register: int, params: BallParams) -> None:
+        """The gripper servo's torque-limit register -> its squeeze (the actuator's force
+        range), scaled by this ball's stall-torque draw."""
+        cfg = self.config
+        f = squeeze(register, cfg.stall_torque, cfg.crank) * params.force_scale
+        self.model.actuator_forcerange[self._grip] = (-f, f)
 
     # ------------------------------------------------------------------ state
     @property
@@ -285,6 +379,12 @@ class PincherSim:
     @property
     def tool_pos(self) -> np.ndarray:
         return self.data.site_xpos[self.scene.tool_site].copy()
+
+    def observed_ball_xy(self) -> np.ndarray:
+        """The ball's centre as the overhead camera reports it: its body position plus
+        :attr:`Variability.camera_sd` noise (drawn from this ball's generator)."""
+        sd = self.config.variability.camera_sd
+        return self.ball_pos[:2] + (sd * self._rng.standard_normal(2) if sd else 0.0)
 
     def holding(self) -> bool:
         """Both finger pads touch the active ball."""
@@ -306,6 +406,25 @@ class PincherSim:
                 return k
         return None
 
+    def on_table(self) -> bool:
+        """The ball lies on the table top, outside the bins."""
+        p, cfg = self.ball_pos, self.config
+        return bool(cfg.table_min_z < p[2] < cfg.table_rest_z and self.in_bin(p) is None)
+
+    def reachable(self) -> bool:
+        """A grasp can reach the ball where it lies: on the table, its radius from the base
+        within :attr:`SimConfig.reach`, and its centre outside the bins' outer walls."""
+        p, cfg = self.ball_pos, self.config
+        if not (self.on_table() and cfg.reach[0] <= float(np.hypot(p[0], p[1])) <= cfg.reach[1]
+                and all(np.linalg.norm(p[:2] - c) > cfg.bin_half_inner
+                        for c in self.bin_xy.values())):
+            return False
+        try:
+            self._above(p[:2], cfg.z_grasp)
+        except ValueError:  # the IK's reach
+            return False
+        return True
+
     def ball_position(self) -> BallPosition:
         """Where the ball is (read from the physics)."""
         p, cfg = self.ball_pos, self.config
@@ -315,7 +434,7 @@ class PincherSim:
             return b
         if held and np.linalg.norm(p[:2] - self.center_xy) < cfg.near_xy:
             return BallPosition.CENTER
-        if np.linalg.norm(p[:2] - self.pick_xy) < cfg.near_xy and p[2] > cfg.table_min_z:
+        if np.linalg.norm(p[:2] - self._table_xy) < cfg.near_xy and p[2] > cfg.table_min_z:
             if held or p[2] < cfg.table_rest_z:
                 return BallPosition.TABLE
         return BallPosition.DROPPED
@@ -326,9 +445,37 @@ class PincherSim:
                             int(time_bin(self._last_duration)))
 
     @property
+    def dent_depth(self) -> float:
+        """The active ball's deepest permanent dent (m; 0 for hard balls)."""
+        return self.dents.deepest
+
+    @property
     def damaged(self) -> bool:
-        """A soft ball whose peak contact force crossed the damage threshold."""
-        return bool(self.params.ball_type.soft and self.peak_force > self.config.damage_threshold)
+        """A soft ball with a dent deeper than :attr:`SimConfig.visible_dent`."""
+        return bool(self.params.ball_type.soft and self.dent_depth > self.config.visible_dent)
+
+    def handling(self) -> Handling:
+        """The physical facts :func:`sim.outcome.classify` reads, now."""
+        held = self.holding()
+        rest = None if held else self.in_bin()
+        return Handling(self.params.ball_type, rest, held, self.released, self.drops > 0,
+                        self.on_table(), self.dent_depth, self.config.visible_dent,
+                        self.drops, self.drop_action)
+
+    def prepare_regrasp(self) -> SortingState:
+        """After a drop onto the table: the camera finds the ball, the arm opens the gripper
+        above it and the ball's resting place becomes the spot it is picked from (state
+        TABLE). ValueError if the ball is not lying within reach."""
+        if not (self.dropped and self.reachable()):
+            raise ValueError("no dropped ball lying within reach to grasp again")
+        self._table_xy = self.ball_pos[:2].copy()
+        self._held_expected = False
+        self.dropped = False
+        self._event("regrasp")
+        q = self._above(self.observed_ball_xy(), self.config.z_carry)  # above where it lies
+        t = self._run(q, self._open, self._move_time(q))
+        self._last_duration = t
+        return self.state()
 
     # ------------------------------------------------------------------ stepping
     def _event(self, text: str) -> None:
@@ -340,38 +487,101 @@ class PincherSim:
         self._tick += 1
         if self._tick % self.trace.every:
             return
-        t, d, s = self.trace, self.data, self.scene
+        t, d, s, m = self.trace, self.data, self.scene, self.model
+        g = self._ball_geom
         t.times.append(float(d.time))
         t.xpos.append(d.xpos.copy())
         t.xquat.append(d.xquat.copy())
         t.qpos.append(d.qpos.copy())
         t.gripper_force.append(float(d.actuator_force[self._grip]))
         t.ball_force.append(d.sensordata[s.ball_sensor + 1].copy())
+        t.ball_shape.append(np.concatenate([[m.geom_type[g]], m.geom_size[g], m.geom_quat[g]]))
+
+    def _press_clay(self) -> float:
+        """Dent the active (soft) ball with its current contacts (:mod:`sim.clay`); returns
+        the force above which the next step can deepen a dent at these contacts."""
+        d = self.data
+        if d.ncon == 0:
+            return 0.0
+        con = d.contact
+        g = self._ball_geom
+        g1, g2 = con.geom1, con.geom2
+        idx = np.flatnonzero((g1 == g) | (g2 == g))
+        if idx.size == 0:
+            return 0.0
+        force = d.efc_force[con.efc_address[idx]]
+        keep = force > self._dent_force
+        if not keep.any():
+            return 0.0
+        top = float(force.max()) * 1.01
+        idx, force = idx[keep], force[keep]
+        # contact normal points from geom1 to geom2: outward from the ball when it is geom1
+        sign = np.where(g1[idx] == g, 1.0, -1.0)
+        world = con.frame[idx, :3] * sign[:, None]
+        body = world @ d.xmat[self._ball_body].reshape(3, 3)
+        if self.dents.press(body, force) and self.dents.deepest > self.config.shape_min:
+            self._set_shape(*self.dents.ellipsoid(self.config.shape_min_axis))
+        return top
 
     def _run(self, q_to: np.ndarray, g_to: float, duration: float,
              gripper_profile: str = "min_jerk") -> float:
-        """Move the arm command to ``q_to`` and the gripper command to ``g_to`` in
-        ``duration`` s (min-jerk; ``gripper_profile="linear"`` ramps the gripper linearly),
+        """Send the servos min-jerk goal trajectories: arm goals to ``q_to``, gripper goal to
+        ``g_to`` in ``duration`` s (``gripper_profile="linear"`` ramps the gripper linearly),
         stepping the physics; returns the elapsed time."""
         n = max(1, int(round(duration / self._dt)))
-        s = _min_jerk(n)[:, None]
+        s, ds = _min_jerk(n)
+        s, ds = s[:, None], ds[:, None] / (n * self._dt)
         q_from = self._q_cmd
-        arm = q_from + s * (q_to - q_from) + self.params.servo_offset
-        gs = s[:, 0] if gripper_profile == "min_jerk" else np.arange(1, n + 1) / n
+        offset = self.params.servo_offset
+        arm = quantise(q_from + s * (q_to - q_from)) + offset
+        arm_v = ds * (q_to - q_from)
+        if gripper_profile == "min_jerk":
+            gs, gv = s[:, 0], ds[:, 0]
+        else:
+            gs, gv = np.arange(1, n + 1) / n, np.full(n, 1.0 / (n * self._dt))
         grip = self._g_cmd + gs * (g_to - self._g_cmd)
-        ctrl = np.concatenate([arm, grip[:, None]], axis=1)
-        m, d = self.model, self.data
-        dctrl = d.ctrl
-        sd = d.sensordata
+        grip_v = gv * (g_to - self._g_cmd)
+        if g_to > self._g_cmd:  # opening: the firmware's target starts from where the jaws are
+            d = self.data
+            d.act[self._grip_act] = max(d.ten_length[self._tendon], self._closed)
+        self._step_goals(arm, arm_v, grip, grip_v)
+        self._q_cmd = np.asarray(q_to, dtype=float).copy()
+        self._g_cmd = float(g_to)
+        return n * self._dt
+
+    def _step_goals(self, arm: np.ndarray, arm_v: np.ndarray, grip: np.ndarray,
+                    grip_v: np.ndarray, settle: bool = False) -> None:
+        """The servo firmware, one physics step per row of goals: ``ctrl = goal velocity +
+        gain (goal - position)`` (the physics clamps it to the servo's speed). Tracks the peak
+        force, drops and clay dents. With ``settle`` it stops once the ball rests."""
+        m, d, cfg = self.model, self.data, self.config
+        dctrl, qpos, act, sd = d.ctrl, d.qpos, d.act, d.sensordata
+        arm_act, arm_q, gi, ga = self._arm_act, self._arm_q, self._grip, self._grip_act
+        kq, inv_dt = cfg.servo_gain, 1.0 / self._dt
         pa, la, ra = self._peak_adr, self._left_adr, self._right_adr
+        soft = self.params.ball_type.soft
+        f_dent = self._dent_force
+        pf = pa - 1  # contacts found on the ball
+        pressed, found = np.inf, -1.0
         peak = self.peak_force
         impact = self.drop_impact_force
         tracing = self.trace is not None
         watch = self._held_expected
         falling = self.dropped
-        lost, drop_steps = 0, self.config.drop_steps
-        for i in range(n):
-            dctrl[:] = ctrl[i]
+        lost, drop_steps = 0, cfg.drop_steps
+        every, checks, speed2, fallen = (cfg.settle_every, cfg.settle_checks, cfg.settle_speed2,
+                                         cfg.fallen_z)
+        vadr, zb = self._ball_v, self._ball_body
+        quiet = 0
+        # contiguous actuators / joints (the usual layout) are sliced: cheaper than indexing
+        if np.array_equal(arm_act, np.arange(arm_act[0], arm_act[0] + 4)):
+            arm_act = slice(int(arm_act[0]), int(arm_act[0]) + 4)
+        if np.array_equal(arm_q, np.arange(arm_q[0], arm_q[0] + 4)):
+            arm_q = slice(int(arm_q[0]), int(arm_q[0]) + 4)
+        arm_ff = arm_v + kq * arm  # ctrl = goal velocity + gain (goal - q)
+        for i in range(len(arm)):
+            dctrl[arm_act] = arm_ff[i] - kq * qpos[arm_q]
+            dctrl[gi] = (grip[i] - act[ga]) * inv_dt  # target follows the goal, speed-capped
             mujoco.mj_step(m, d)
             f = sd[pa]
             if falling:
@@ -379,60 +589,50 @@ class PincherSim:
                     impact = f
             elif f > peak:
                 peak = f
+            # a dent deepens only under a larger force or at a new contact: skip steady holds
+            if soft and f > f_dent and (f > pressed or sd[pf] != found):
+                pressed, found = self._press_clay(), sd[pf]
             if watch and not (sd[la] > 0 and sd[ra] > 0):
                 lost += 1
                 if lost >= drop_steps:  # the ball left the gripper
                     watch = False
                     falling = True
-                    self.dropped = True
-                    self._held_expected = False
-                    self._event("drop")
+                    self._mark_drop()
             else:
                 lost = 0
             if tracing:
                 self._sample()
-        self.peak_force = float(peak)
-        self.drop_impact_force = float(impact)
-        self._q_cmd = np.asarray(q_to, dtype=float).copy()
-        self._g_cmd = float(g_to)
-        return n * self._dt
-
-    def settle(self) -> None:
-        """Step with the arm still until the ball rests (or falls off the table, or
-        ``settle_max`` passes)."""
-        m, d, cfg = self.model, self.data, self.config
-        vadr, pa = self._ball_v, self._peak_adr
-        sd = d.sensordata
-        quiet = 0
-        peak = self.drop_impact_force if self.dropped else self.peak_force
-        tracing = self.trace is not None
-        every, checks, speed2, fallen = (cfg.settle_every, cfg.settle_checks, cfg.settle_speed2,
-                                         cfg.fallen_z)
-        for i in range(int(cfg.settle_max / self._dt)):
-            mujoco.mj_step(m, d)
-            f = sd[pa]
-            if f > peak:
-                peak = f
-            if tracing:
-                self._sample()
-            if i % every == 0:
+            if settle and i % every == 0:
                 v = d.qvel[vadr:vadr + 3]
-                if v @ v < speed2 or d.xpos[self._ball_body, 2] < fallen:
+                if v @ v < speed2 or d.xpos[zb, 2] < fallen:
                     quiet += 1
                     if quiet >= checks:
                         break
                 else:
                     quiet = 0
-        if self.dropped:
-            self.drop_impact_force = float(peak)
-        else:
-            self.peak_force = float(peak)
+        self.peak_force = float(peak)
+        self.drop_impact_force = float(impact)
+
+    def _mark_drop(self) -> None:
+        self.dropped = True
+        self.drops += 1
+        self.drop_action = self._action
+        self._held_expected = False
+        self._event("drop")
+
+    def settle(self) -> None:
+        """Hold the servos at their goals until the ball rests (or falls off the table, or
+        ``settle_max`` passes)."""
+        n = int(self.config.settle_max / self._dt)
+        arm = np.broadcast_to(quantise(self._q_cmd) + self.params.servo_offset, (n, 4))
+        zeros = np.zeros((n, 4))
+        self._step_goals(arm, zeros, np.full(n, self._g_cmd), zeros[:, 0], settle=True)
 
     # ------------------------------------------------------------------ primitives
     def _move_time(self, q_to: np.ndarray) -> float:
         dq = np.max(np.abs(np.asarray(q_to) - self._q_cmd))
-        # min-jerk peak velocity <= speed_limit
-        return max(self.config.t_min_move, _MIN_JERK_PEAK * dq / self.config.speed_limit)
+        # planned min-jerk peak velocity = the moving speed
+        return max(self.config.t_min_move, _MIN_JERK_PEAK * dq / self.config.moving_speed)
 
     def _above(self, xy: np.ndarray, z: float) -> np.ndarray:
         return ik.solve([xy[0], xy[1], z])
@@ -444,17 +644,19 @@ class PincherSim:
         if action not in applicable_actions(before.ball_position, before.holding_ball):
             raise ValueError(f"action {action.name} is not applicable in state {before}")
         cfg = self.config
-        peak0 = self.peak_force
+        damaged0 = self.damaged
         dropped0 = self.dropped
+        self._action = action.name
         self._event(f"state {before.ball_position.name} held={before.holding_ball} "
                     f"bin={before.time_bin} -> {action.name}")
         t = 0.0
         if action in GRAB_ACTIONS:
-            force = cfg.force_gentle if action == Action.GRAB_GENTLE else cfg.force_default
-            force *= self.params.force_scale
-            self.model.actuator_forcerange[self._grip] = (-force, force)
-            grasp_xy = self.pick_xy  # open loop: the robot grasps at the nominal spot
-            q_low = self._above(grasp_xy, cfg.z_grasp)
+            reg = cfg.torque_gentle if action == Action.GRAB_GENTLE else cfg.torque_default
+            self._set_torque_limit(reg, self.params)
+            grasp_xy = self.observed_ball_xy()  # closed loop: where the camera sees the ball
+            # pinch 1 mm above the ball's centre (z_grasp for a round ball on the table)
+            z_low = cfg.z_grasp + (self.ball_pos[2] - BALL_RADIUS)
+            q_low = self._above(grasp_xy, z_low)
             t += self._run(q_low, self._open, cfg.t_descend)
             t += self._run(q_low, self._closed, cfg.t_close, gripper_profile="linear")
             self._held_expected = self.holding()
@@ -473,7 +675,9 @@ class PincherSim:
         else:  # RELEASE_GENTLE
             q_hi = self._q_cmd.copy()
             tool = self.tool_pos
-            q_lo = self._above(self.ball_pos[:2] if self.in_bin(tool) else tool[:2], cfg.z_place)
+            ball = self.ball_pos  # closed loop: lower the ball itself to z_place
+            xy = ball[:2] if self.in_bin(tool) else tool[:2]
+            q_lo = self._above(xy, cfg.z_place + (tool[2] - ball[2]))
             t += self._run(q_lo, self._closed, cfg.t_place)
             self._held_expected = False
             self.released = True
@@ -483,13 +687,11 @@ class PincherSim:
             self.settle()
         self._last_duration = t
         after = self.state()
-        if not self.released and after.ball_position == BallPosition.DROPPED:
-            if not self.dropped:
-                self._event("drop")
-            self.dropped = True  # e.g. a failed grasp that knocked the ball off the spot
+        if not self.released and not self.dropped and after.ball_position == BallPosition.DROPPED:
+            self._mark_drop()  # e.g. a failed grasp that knocked the ball off the spot
         if self.dropped and not dropped0:
             after = after._replace(ball_position=BallPosition.DROPPED)
-        if self.damaged and peak0 <= cfg.damage_threshold:
-            self._event(f"damage peak={self.peak_force:.2f}N")
+        if self.damaged and not damaged0:
+            self._event(f"damage dent={self.dent_depth * 1e3:.2f}mm")
         return PrimitiveResult(action, t, self.dropped and not dropped0,
                                self.peak_force, after)

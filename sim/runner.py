@@ -1,9 +1,9 @@
 """One ball of the sorting task, run by a policy.
 
 :func:`run_ball` reads the MDP state from the simulator, asks a policy for an action,
-executes its primitive, and repeats until the ball is released, dropped, or ``max_steps``
-actions have run. Which bin is "right" is the caller's business: the outcome reports the
-bin the ball ended in (or None).
+executes its primitive, and repeats until the ball is released, dropped (or, with
+``regrasp``, picked up again), or ``max_steps`` actions have run. The outcome is
+:func:`sim.outcome.classify` of the physics at the end.
 
 Design: one scene, one active ball re-spawned on the pick spot for every ball (the paper
 also introduced the balls one at a time). Sorted balls are not kept in the bins. The
@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from irl.domains.sorting.vocabulary import Action, BallPosition, BallType, SortingState
+from sim.outcome import Outcome, classify
 from sim.pincher_sim import PincherSim, Trace
 
 Policy = Callable[[SortingState], Action]
@@ -26,47 +27,73 @@ Policy = Callable[[SortingState], Action]
 
 @dataclass
 class BallOutcome:
-    """What happened to one ball."""
+    """What happened to one ball (:mod:`sim.outcome`: exactly one of sorted / misplaced /
+    dropped, ``damaged`` separate)."""
 
     ball_type: BallType
-    #: BIN1 / BIN2 where the ball came to rest after its release or drop (a dropped ball that
-    #: happens to land in a bin is reported there, with ``dropped`` True), else None
+    #: BIN1 / BIN2 where the ball came to rest (however it got there), else None
     sorted_bin: BallPosition | None
+    #: the outcome is DROPPED: it left the gripper other than by a release and rests outside
+    #: the bins (a ball that slipped into a bin is sorted / misplaced, not dropped)
     dropped: bool
-    damaged: bool
-    peak_force: float  # N, largest contact normal force on the ball
+    damaged: bool  # a soft ball with a visible permanent dent
+    peak_force: float  # N, largest contact normal force on the ball while handled
     actions: list[Action] = field(default_factory=list)
     durations: list[float] = field(default_factory=list)  # s, one per action
     states: list[SortingState] = field(default_factory=list)  # before each action, + last
+    outcome: Outcome = Outcome.MISPLACED
+    reason: str = ""
+    dent_depth: float = 0.0  # m, the deepest permanent dent
+    drops: int = 0  # times the ball left the gripper other than by a release
+    regrasps: int = 0  # times it was picked up again from the table
 
 
 def run_ball(sim: PincherSim, ball_type: BallType, policy: Policy,
              rng: np.random.Generator, max_steps: int = 12,
-             trace: Trace | None = None) -> BallOutcome:
+             trace: Trace | None = None, regrasp: int = 0) -> BallOutcome:
     """Sort one ball of ``ball_type`` with ``policy`` (state -> action).
 
     The policy sees :class:`SortingState` (ball_position incl. DROPPED, ball_type,
     holding_ball, time bin of the previous primitive). A policy that returns an action
     that is not applicable raises ValueError (see
-    :func:`irl.domains.sorting.vocabulary.applicable_actions`).
+    :func:`irl.domains.sorting.vocabulary.applicable_actions`). A ball dropped onto the table
+    within reach is picked up again (the camera finds it, the policy sees TABLE) up to
+    ``regrasp`` times, each with a fresh budget of ``max_steps`` actions (0: the paper's
+    protocol, a drop ends the ball).
     """
+    if isinstance(regrasp, bool) or not isinstance(regrasp, (int, np.integer)):
+        raise TypeError(f"regrasp must be an int, got {regrasp!r}")
+    if regrasp < 0:
+        raise ValueError(f"regrasp must be >= 0, got {regrasp}")
     ball_type = BallType(ball_type)
     state = sim.reset_ball(ball_type, rng, trace=trace)
     out = BallOutcome(ball_type, None, False, False, 0.0)
-    for _ in range(max_steps):
+    steps = 0
+    while True:
         out.states.append(state)
-        if state.ball_position == BallPosition.DROPPED or sim.released:
+        if sim.released:
+            break
+        if state.ball_position == BallPosition.DROPPED:
+            if out.regrasps >= regrasp or not sim.reachable():
+                break
+            out.regrasps += 1
+            steps = 0
+            state = sim.prepare_regrasp()
+            continue
+        if steps >= max_steps:
             break
         action = Action(policy(state))
         result = sim.execute(action)
         out.actions.append(action)
         out.durations.append(result.duration)
         state = result.state
-    else:
-        out.states.append(state)
-    out.dropped = bool(sim.dropped)
-    out.damaged = sim.damaged
+        steps += 1
+    c = classify(sim.handling())
+    out.outcome, out.damaged = c.outcome, c.damaged
+    out.reason = c.reason + (f" (picked up again {out.regrasps}x)" if out.regrasps else "")
+    out.dropped = c.outcome == Outcome.DROPPED
+    out.sorted_bin = None if sim.holding() else sim.in_bin()
     out.peak_force = float(sim.peak_force)
-    if (sim.released or sim.dropped) and not sim.holding():
-        out.sorted_bin = sim.in_bin()
+    out.dent_depth = float(sim.dent_depth)
+    out.drops = int(sim.drops)
     return out

@@ -1,5 +1,6 @@
 """Look at the scene: ``MUJOCO_GL=egl python -m sim.view --out scene.png`` renders a PNG
-(headless); ``--viewer`` opens MuJoCo's interactive viewer (needs a display).
+(headless); ``--closeup`` renders the gripper holding a ball instead; ``--viewer`` opens
+MuJoCo's interactive viewer (needs a display).
 """
 
 from __future__ import annotations
@@ -39,12 +40,37 @@ def render_png(path: str, width: int = 960, height: int = 720) -> str:
     return path
 
 
+def render_closeup(path: str, width: int = 640, height: int = 480) -> str:
+    """Render the gripper holding a red clay ball after a gentle grasp (nominal ball, no
+    variation), seen from the side across the jaws, to a PNG at ``path``; returns ``path``."""
+    import mujoco
+    import numpy as np
+    from matplotlib import image
+
+    from irl.domains.sorting.vocabulary import Action, BallType
+    from sim.pincher_sim import PincherSim, SimConfig, Variability
+
+    sim = PincherSim(SimConfig(variability=Variability.none()))
+    sim.reset_ball(BallType.SOFT_RED, np.random.default_rng(0))
+    sim.execute(Action.GRAB_GENTLE)
+    cam = mujoco.MjvCamera()
+    cam.lookat[:] = sim.ball_pos
+    pan = np.degrees(np.arctan2(sim.ball_pos[1], sim.ball_pos[0]))
+    cam.distance, cam.azimuth, cam.elevation = 0.11, pan + 15.0, -12.0
+    with mujoco.Renderer(sim.model, height, width) as r:
+        r.update_scene(sim.data, cam)
+        image.imsave(path, r.render())
+    return path
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--out", default="scene.png", help="PNG path (default scene.png)")
     p.add_argument("--width", type=int, default=960)
     p.add_argument("--height", type=int, default=720)
     p.add_argument("--viewer", action="store_true", help="interactive viewer (needs a display)")
+    p.add_argument("--closeup", action="store_true",
+                   help="the gripper holding a ball after a gentle grasp, from the side")
     args = p.parse_args(argv)
     if args.viewer:
         import mujoco.viewer
@@ -53,7 +79,8 @@ def main(argv: list[str] | None = None) -> int:
 
         mujoco.viewer.launch_from_path(str(SCENE_XML))
         return 0
-    print(render_png(args.out, args.width, args.height))
+    render = render_closeup if args.closeup else render_png
+    print(render(args.out, args.width, args.height))
     return 0
 
 

@@ -10,17 +10,14 @@ from experiments.io import write_json
 
 
 def test_help_lists_every_subcommand(capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(["--help"])
-    assert exc.value.code == 0
+    assert main(["--help"]) == 0
     out = capsys.readouterr().out
     for name in [*SUBCOMMANDS, "bench"]:
         assert name in out
 
 
 def test_bench_help_lists_targets(capsys):
-    with pytest.raises(SystemExit):
-        main(["bench", "--help"])
+    assert main(["bench", "--help"]) == 0
     out = capsys.readouterr().out
     assert all(name in out for name in BENCHMARKS)
 
@@ -60,12 +57,14 @@ def test_long_commands_share_their_option_names(command):
     if command in ("table1", "tables", "replay"):
         assert options["--calibration"].default is None  # the shipped file, everywhere
         assert options["--balls-per-type"].default == 6
-    for action in options.values():
+    for option, action in options.items():
         default = action.default
-        if isinstance(default, Path):  # default outputs go to out/, which git ignores
-            assert default.parts[0] == "out", (command, default)
+        if option in ("--out", "--json", "--frames", "--save-demos") and default is not None:
+            # default outputs go to out/, which git ignores; a string, checked like a given one
+            assert isinstance(default, str) and Path(default).parts[0] == "out", (command, default)
 
 
 def test_write_json_makes_the_folder(tmp_path):
     path = write_json(tmp_path / "a" / "b.json", {"x": [1, 2]})
     assert path.read_text().endswith("\n") and json.loads(path.read_text()) == {"x": [1, 2]}
+    assert sorted(p.name for p in path.parent.iterdir()) == ["b.json"]  # no temporary left

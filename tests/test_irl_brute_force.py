@@ -159,7 +159,9 @@ def test_soft_evidence_matches_enumeration():
     w = np.array([1.0, -0.2, 0.5])
     _, mu, ll = brute_force(T, F, p0, soft_policy(mdp, w), H, sev, aev)
     np.testing.assert_allclose(expected_features(mdp, w, [traj]), mu, atol=1e-12)
-    np.testing.assert_allclose(observed_log_likelihood(mdp, w, [traj]), ll, atol=1e-12)
+    # rows are stored normalised to max 1; log_scale is what the given rows add
+    ll_given = observed_log_likelihood(mdp, w, [traj]) + traj.log_scale
+    np.testing.assert_allclose(ll_given, ll, atol=1e-12)
 
 
 def test_fully_hidden_trajectory_gives_model_expectation():
@@ -245,3 +247,32 @@ def test_log_space_forward_backward_matches_scaled_one(case):
         np.testing.assert_allclose(a.features, b.features, atol=1e-12)
         np.testing.assert_allclose(a.initial, b.initial, atol=1e-12)
         np.testing.assert_allclose(a.log_likelihood, b.log_likelihood, atol=1e-10)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_batched_posterior_with_pieces_and_duplicates_matches_enumeration(case):
+    """Restarts side by side, in chunks of one (``memory_budget=1``), over trajectories cut
+    at their known states (duplicates merged): each restart's numbers are enumeration's."""
+    from irl import posterior
+
+    mdp, T, F, p0, _ = random_mdp(51, **case)
+    S, A, H = mdp.n_states, mdp.n_actions, mdp.horizon
+    W = np.array([[0.5, -0.3, 0.8], [-1.1, 0.2, 0.4], [0.0, 0.9, -0.6]])
+    rng = np.random.default_rng(5)
+    pi0 = soft_policy(mdp, W[0])
+    paths = list(enumerate_trajectories(T, p0, pi0, H))
+    probs = np.array([p for *_, p in paths])
+    picks = rng.choice(len(paths), size=3, p=probs / probs.sum())
+    trajs = [Trajectory(list(paths[i][0]), [None] * H) for i in picks]  # known states only
+    trajs += [hidden_observations(rng, *paths[i][:2], S, A) for i in picks]
+    trajs += trajs[:2]  # duplicates
+    post = posterior(mdp, W, trajs, memory_budget=1)
+    for b, w in enumerate(W):
+        pi = soft_policy(mdp, w)
+        mus = []
+        for n, traj in enumerate(trajs):
+            sev, aev = traj.evidence(S, A)
+            _, mu, ll = brute_force(T, F, p0, pi, H, sev, aev)
+            mus.append(mu)
+            assert post.log_likelihood[n, b] == pytest.approx(ll, abs=1e-10)
+        np.testing.assert_allclose(post.features[b], np.mean(mus, axis=0), atol=1e-12)

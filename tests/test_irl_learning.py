@@ -161,21 +161,20 @@ def test_irl_star_runs_and_rejects_changing_occlusion():
 
 
 def test_extreme_weights_give_finite_posteriors():
-    """Scaled messages underflow at |w| = 100 on the grid; the log-space fallback takes over."""
-    import irl.inference
+    """At |w| = 100 on the grid a whole-chain scaled recursion underflows; the posterior
+    (cut at the known states, single steps in log space) agrees with the log-space one."""
+    from irl.inference import _log_space_posterior
+    from irl.planning import rewards, soft_backward
+    from irl.trajectory import as_observations
 
     mdp, _ = grid_with_hidden_goal_column()
     # (2,3) E (3,3) E, slips, (3,3) E, slips S to (3,2), N (3,3) N, slips: never absorbed
     traj = Trajectory([8, 9, 9, 5, 9, 9], [1, 1, 1, 0, 0])
     w = np.array([100.0, -100.0, -100.0])
-    calls = []
-    fallback = irl.inference._log_space_posterior
-    irl.inference._log_space_posterior = lambda *a: calls.append(1) or fallback(*a)
-    try:
-        post = posterior(mdp, w[None], [traj])
-    finally:
-        irl.inference._log_space_posterior = fallback
-    assert calls, "the scaled recursion was expected to underflow here"
+    post = posterior(mdp, w[None], [traj])
+    log_pi, _ = soft_backward(mdp, rewards(mdp, w[None]))
+    ref = _log_space_posterior(mdp, log_pi, as_observations(mdp, [traj]))
+    np.testing.assert_allclose(post.log_likelihood, ref.log_likelihood, rtol=1e-12)
     np.testing.assert_allclose(post.features, [[5.0, 0.0, 0.0]])
     assert np.all(np.isfinite(post.features)) and np.all(np.isfinite(post.log_likelihood))
     np.testing.assert_allclose(post.initial.sum(axis=0), 1.0)

@@ -9,6 +9,7 @@ from irl import (
     Trajectory,
     expected_features,
     hidden_data_em,
+    irl_star,
     maxent_irl,
     observed_log_likelihood,
     optimal_policy,
@@ -165,3 +166,146 @@ def test_bad_policy_and_em_options():
         hidden_data_em(mdp, traj, restarts=0)
     with pytest.raises(ValueError, match="visible must have shape"):
         maxent_irl(mdp, traj, visible=np.ones((2, 2), dtype=bool))
+
+
+# ------------------------------------------------------- data the MDP cannot produce (learners)
+def to_zero_mdp(S=2, A=2, H=3, applicable=None, sparse=False, initial=None):
+    """Every transition goes to state 0."""
+    T = np.zeros((S, A, S))
+    T[:, :, 0] = 1.0
+    trans = sp.csr_matrix(T.reshape(S * A, S)) if sparse else T
+    F = np.arange(S * A * 2, dtype=float).reshape(S, A, 2) / 10
+    p0 = np.full(S, 1.0 / S) if initial is None else np.asarray(initial, dtype=float)
+    return MDP(trans, F, p0, H, applicable=applicable)
+
+
+MASK = np.array([[True, False], [True, True]])
+LEARNERS = {
+    "maxent_irl": lambda mdp, trajs: maxent_irl(mdp, trajs),
+    "irl_star": lambda mdp, trajs: irl_star(mdp, trajs, restarts=1, maxiter=10),
+    "hidden_data_em": lambda mdp, trajs: hidden_data_em(mdp, trajs, restarts=1, max_iter=2),
+}
+IMPOSSIBLE = [
+    # the example of an impossible observation: state 1 observed after a transition that always goes to 0
+    (dict(), [Trajectory([0, 1, 0, 0], [0, 1, 0])], r"trajectory 0, step 1: .*state 1"),
+    (dict(sparse=True), [Trajectory([0, 1, 0, 0], [0, 1, 0])], r"trajectory 0, step 1"),
+    # the second trajectory, late in the horizon
+    (
+        dict(),
+        [Trajectory([0, 0, 0, 0], [0, 1, 0]), Trajectory([1, 0, 0, 1], [0, 0, 1])],
+        r"trajectory 1, step 3: .*state 1",
+    ),
+    # an observed action that is not applicable there
+    (
+        dict(applicable=MASK),
+        [Trajectory([0, 0, 0, 0], [1, 0, 0])],
+        r"trajectory 0, step 0: the observed action 1 is not applicable in the state 0",
+    ),
+    (dict(applicable=MASK), [Trajectory([1, 0, 0, 0], [1, 0, {1}])], r"trajectory 0, step 2"),
+    # a start the initial distribution rules out
+    (
+        dict(initial=[1.0, 0.0]),
+        [Trajectory([1, 0, 0, 0], [0, 0, 0])],
+        r"trajectory 0, step 0: .*initial distribution",
+    ),
+    (
+        dict(initial=[1.0, 0.0]),
+        [Trajectory([{1}, None, 0, 0], [0, None, 0])],
+        r"trajectory 0, step 0",
+    ),
+    # sets and hidden steps whose every completion is impossible
+    (dict(), [Trajectory([0, {1}, None, 0], [0, None, 0])], r"trajectory 0, step 1"),
+    (dict(), [Trajectory([None, None, 1, None], [None, None, None])], r"trajectory 0, step 2"),
+    (
+        dict(S=3),
+        [Trajectory([0, {1, 2}, None, 0], [None, None, 0])],
+        r"trajectory 0, step 1: the observed state one of \{1, 2\}",
+    ),
+]
+
+
+def test_possible_data_on_the_same_mdps_is_accepted():
+    for learner in LEARNERS.values():
+        learner(to_zero_mdp(), [Trajectory([1, 0, 0, 0], [0, 1, 0])])
+        learner(to_zero_mdp(applicable=MASK), [Trajectory([1, 0, 0, 0], [1, 0, 0])])
+        learner(to_zero_mdp(initial=[1.0, 0.0]), [Trajectory([0, None, 0, 0], [0, None, 0])])
+
+
+@pytest.mark.parametrize("learner", list(LEARNERS))
+@pytest.mark.parametrize("mdp_kw, trajs, match", IMPOSSIBLE)
+def test_every_learner_refuses_data_the_mdp_cannot_produce(learner, mdp_kw, trajs, match):
+    with pytest.raises(ValueError, match=match):
+        LEARNERS[learner](to_zero_mdp(**mdp_kw), trajs)
+
+
+@pytest.mark.parametrize("learner", list(LEARNERS))
+def test_every_learner_refuses_impossible_soft_evidence(learner):
+    mdp = to_zero_mdp()
+    sev = np.ones((4, 2))
+    sev[2] = [0.0, 1e-300]  # only state 1 at step 2, which nothing reaches
+    traj = Trajectory.from_likelihoods(sev, np.ones((3, 2)))
+    with pytest.raises(ValueError, match=r"trajectory 0, step 2"):
+        LEARNERS[learner](mdp, [traj])
+
+
+def test_the_demonstration_check_is_one_function():
+    from irl.validation import check_demonstrations
+
+    obs = check_demonstrations(to_zero_mdp(), Trajectory([1, 0, 0, 0], [0, 1, 0]))
+    assert obs.n_trajectories == 1
+    with pytest.raises(ValueError, match=r"trajectory 0, step 1"):
+        check_demonstrations(to_zero_mdp(), [Trajectory([0, 1, 0, 0], [0, 1, 0])])
+
+
+# --------------------------------------------------------------------- numeric learner options
+BAD_OPTIONS = [
+    # (learner, option, value, error)
+    *[("maxent_irl", "l2", v, ValueError) for v in (np.nan, np.inf, -1.0, -1e-9, "3")],
+    ("maxent_irl", "l2", [0.1], TypeError),
+    *[("maxent_irl", "max_weight", v, ValueError) for v in (0, 0.0, np.nan, np.inf, -1)],
+    ("maxent_irl", "max_weight", "100", TypeError),
+    *[("maxent_irl", "tol", v, ValueError) for v in (np.nan, -1e-3, np.inf)],
+    *[("maxent_irl", "maxiter", v, ValueError) for v in (0, -5)],
+    *[("maxent_irl", "maxiter", v, TypeError) for v in (2.5, "3", True, None)],
+    *[("hidden_data_em", "restarts", v, TypeError) for v in (2.5, "3", True, None, 3.0)],
+    *[("hidden_data_em", "restarts", v, ValueError) for v in (0, -2)],
+    *[("hidden_data_em", "seed", v, TypeError) for v in (1.5, "0", None)],
+    ("hidden_data_em", "seed", -1, ValueError),
+    *[("hidden_data_em", "init_scale", v, ValueError) for v in (np.nan, np.inf, -1.0)],
+    ("hidden_data_em", "init_scale", "1", TypeError),
+    *[("hidden_data_em", "max_iter", v, ValueError) for v in (0, -1)],
+    *[("hidden_data_em", "max_iter", v, TypeError) for v in (1.5, "10")],
+    *[("hidden_data_em", "tol", v, ValueError) for v in (np.nan, -1.0)],
+    *[("hidden_data_em", "l2", v, ValueError) for v in (np.nan, np.inf, -0.5)],
+    *[("hidden_data_em", "m_step_tol", v, ValueError) for v in (np.nan, -1.0)],
+    *[("irl_star", "restarts", v, TypeError) for v in (2.5, "3", True)],
+    ("irl_star", "restarts", 0, ValueError),
+    *[("irl_star", "seed", v, TypeError) for v in (1.5, "0")],
+    ("irl_star", "seed", -3, ValueError),
+    ("irl_star", "maxiter", 0, ValueError),
+    ("irl_star", "maxiter", 2.5, TypeError),
+    ("maxent_irl", "cv_seed", 1.5, TypeError),
+    ("hidden_data_em", "cv_seed", -1, ValueError),
+]
+
+
+@pytest.mark.parametrize("learner, option, value, error", BAD_OPTIONS)
+def test_bad_numeric_options_are_refused_naming_the_option(learner, option, value, error):
+    fit = {"maxent_irl": maxent_irl, "hidden_data_em": hidden_data_em, "irl_star": irl_star}
+    mdp = MDP(*parts(), 2)
+    traj = [Trajectory([0, None, 1], [0, None])]
+    with pytest.raises(error, match=option):
+        fit[learner](mdp, traj, **{option: value})
+
+
+def test_wrong_types_are_also_value_errors_and_numpy_numbers_are_fine():
+    mdp = MDP(*parts(), 2)
+    traj = [Trajectory([0, None, 1], [0, None])]
+    with pytest.raises(ValueError, match="restarts must be an integer"):
+        hidden_data_em(mdp, traj, restarts=2.5)
+    res = hidden_data_em(
+        mdp, traj, restarts=np.int64(2), seed=np.int32(1), init_scale=np.float32(0.5),
+        max_iter=np.int16(3), tol=np.float64(1e-4), l2=np.float32(0.1),
+    )  # fmt: skip
+    assert np.all(np.isfinite(res.weights))
+    assert np.all(np.isfinite(maxent_irl(mdp, traj, max_weight=np.float32(10), maxiter=5).weights))

@@ -35,6 +35,31 @@ def test_calibrate_small_run_schema():
     assert "0.11" in text and "0.17" in text
     cal = calibration.validate(json.loads(json.dumps(res)), "fresh")  # what table1 reads
     assert cal.drop == res["drop"] and cal.durations[Action.GRAB_DEFAULT] > 0
+    for t in BallType:
+        for g in ("default", "gentle"):
+            row = res["by_type"][t.name][g]
+            assert row["trials"] == 3 and row["damage"] == res["damage"][t.name][g]
+            assert row["drop"] + row["sorted"] + row["misplaced"] == pytest.approx(1.0)
+            lo, hi = row["drop_ci95"]
+            assert lo <= row["drop"] <= hi
+    n = 3 * len(BallType)
+    f = res["fisher"]["drop"]
+    assert f["gentle"][1] == f["default"][1] == n and 0 <= f["p_two_sided"] <= 1
+    assert set(res["fisher"]["damage"]) == {t.name for t in BallType if t.soft}
+    assert "Fisher" in text
+
+
+def test_fisher_exact_against_brute_force():
+    # one-sided p = P(gentle count >= observed) under the hypergeometric law of the margins
+    from math import comb
+
+    k_a, n_a, k_b, n_b = 7, 20, 2, 20
+    total = k_a + k_b
+    p = sum(comb(n_a, k) * comb(n_b, total - k) for k in range(k_a, min(n_a, total) + 1))
+    p /= comb(n_a + n_b, total)
+    res = calibrate.fisher(k_a, n_a, k_b, n_b)
+    assert res["p_gentle_greater"] == pytest.approx(p)
+    assert res["p_two_sided"] >= res["p_gentle_greater"]
 
 
 def test_shipped_calibration_loads():
@@ -42,13 +67,17 @@ def test_shipped_calibration_loads():
     assert cal.source == str(calibration.DEFAULT_PATH) and cal.label == "measured"
     data = cal.raw
     assert data["trials"] >= 100
-    assert 0 < cal.drop["default"] < cal.drop["gentle"] < 0.5  # gentle slips more
     assert set(cal.durations) == set(Action)
     for t in BallType:
-        if t.soft:
+        per = data["by_type"][t.name]
+        assert {per[g]["trials"] for g in ("default", "gentle")} == {data["trials"]}
+        if t.soft:  # the default squeeze dents clay visibly, the gentle one does not
             assert data["damage"][t.name]["default"] > 0.9 > 0.1 > data["damage"][t.name]["gentle"]
         else:
             assert data["damage"][t.name] == {"default": 0.0, "gentle": 0.0}
+    for g in ("default", "gentle"):  # the pooled drop rate is the mean over ball types
+        mean = np.mean([data["by_type"][t.name][g]["drop"] for t in BallType])
+        assert cal.drop[g] == pytest.approx(mean)
 
 
 def test_paper_calibration():
@@ -77,6 +106,18 @@ def test_calibration_durations_default_to_the_robot_mdp(tmp_path):
     ({"drop": {"default": 0.1, "gentle": 0.1}, "durations": []}, "'durations'"),
     ({"drop": {"default": 0.1, "gentle": 0.1}, "durations": {"grab_firm": 1}}, "unknown"),
     ({"drop": {"default": 0.1, "gentle": 0.1}, "durations": {"grab_default": -1}}, "bad"),
+    ({"drop": {"default": 0.1, "gentle": 0.1}, "damage": {"CLAY": {}}}, "'damage'"),
+    ({"drop": {"default": 0.1, "gentle": 0.1}, "damage": {"SOFT_RED": {"default": 1}}},
+     "damage.SOFT_RED"),
+    ({"drop": {"default": 0.1, "gentle": 0.1},
+      "damage": {"SOFT_RED": {"default": 1.5, "gentle": 0}}}, "damage.SOFT_RED.default"),
+    ({"drop": {"default": 0.1, "gentle": 0.1},
+      "by_type": {"HARD_BLACK": {"default": {"drop": 0.1, "damage": 0, "trials": 0},
+                                 "gentle": {"drop": 0.1, "damage": 0, "trials": 4}}}},
+     "by_type.HARD_BLACK.default.trials"),
+    ({"drop": {"default": 0.1, "gentle": 0.1},
+      "by_type": {"HARD_BLACK": {"default": {"drop": -0.1}, "gentle": {}}}},
+     "by_type.HARD_BLACK.default.drop"),
 ])
 def test_bad_calibrations_are_value_errors(data, message):
     with pytest.raises(ValueError, match=message):

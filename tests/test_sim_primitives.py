@@ -15,6 +15,7 @@ from irl.domains.sorting.vocabulary import (
     correct_action,
 )
 from sim.env import SortingEnv
+from sim.outcome import Outcome, classify
 from sim.pincher_sim import (
     BallParams,
     PincherSim,
@@ -31,7 +32,7 @@ SEQ = {False: (Action.GRAB_DEFAULT, Action.MOVE_CENTER, Action.MOVE_BIN1, Action
 
 @pytest.fixture(scope="module")
 def nominal():
-    return PincherSim(SimConfig(variability=Variability.none()))
+    return PincherSim(SimConfig(variability=Variability.none()))  # no camera noise either
 
 
 @pytest.fixture(scope="module")
@@ -111,13 +112,27 @@ def test_inapplicable_action_raises(nominal):
 
 @pytest.mark.parametrize("t", [BallType.SOFT_RED, BallType.SOFT_GREEN])
 def test_gentle_carries_soft_ball_default_damages_it(nominal, t):
-    sim = nominal
+    sim, cfg = nominal, nominal.config
     res = carry(sim, params(sim, t), gentle=True)
     assert len(res) == 4 and not sim.dropped and not sim.damaged
-    assert sim.peak_force < sim.config.damage_threshold
+    assert 0 < sim.dent_depth < cfg.visible_dent  # pinched: a dent, but not a visible one
     assert sim.in_bin() == BallPosition.BIN1
     carry(sim, params(sim, t), gentle=False)
-    assert sim.damaged and sim.peak_force > sim.config.damage_threshold
+    # the deepest dent is F / (2 pi R sigma_y) of the largest contact force (sim/clay.py)
+    expect = sim.peak_force / (2 * np.pi * BALL_SPECS[t].radius * cfg.yield_stress)
+    assert sim.damaged and abs(sim.dent_depth - expect) < 0.02 * expect
+    assert sim.peak_force <= cfg.force_default * 1.05
+
+
+def test_squeeze_is_the_torque_limit(nominal):
+    sim, cfg = nominal, nominal.config
+    for action, force in ((Action.GRAB_DEFAULT, cfg.force_default),
+                          (Action.GRAB_GENTLE, cfg.force_gentle)):
+        sim.reset_ball(params(sim, BallType.HARD_BLACK))
+        sim.execute(action)
+        assert sim.holding()
+        # the jaws stall on the ball: the servo pushes at its torque limit
+        assert abs(-sim.data.actuator_force[sim.scene.gripper_actuator] - force) < 1e-6 * force
 
 
 def test_hard_balls_never_damaged_and_mostly_held(noisy):
@@ -133,19 +148,25 @@ def test_hard_balls_never_damaged_and_mostly_held(noisy):
 
 
 def test_gentle_grasp_slips_where_default_holds(nominal):
+    # at the pads' own friction (0.1) the gentle squeeze holds 2 * 0.1 * 0.75 N = 0.15 N, about
+    # twice the clay ball's weight: the carry's accelerations shake it out; 19 N does not
     sim = nominal
-    slippery = params(sim, BallType.SOFT_RED, friction=0.2)
+    slippery = params(sim, BallType.SOFT_RED, friction=0.01)
     carry(sim, slippery, gentle=False)
     assert not sim.dropped
     res = carry(sim, slippery, gentle=True)
     assert sim.dropped and any(r.dropped for r in res)
-    assert sim.state().ball_position == BallPosition.DROPPED
-    assert sim.in_bin() is None
+    # one outcome, from where it rests: it fell during the carry to bin 1, and may land in it
+    c = classify(sim.handling())
+    rest = sim.in_bin()
+    assert c.outcome == (Outcome.DROPPED if rest is None else
+                         Outcome.SORTED if rest == BallPosition.BIN1 else Outcome.MISPLACED)
+    assert "dropped during MOVE_BIN1" in c.reason
 
 
 def test_drop_is_detected_and_ends_the_ball(nominal):
     sim = nominal
-    icy = params(sim, BallType.HARD_BLACK, friction=0.01)  # the pads' 0.1 then rules
+    icy = params(sim, BallType.SOFT_RED, friction=0.01)  # the pads' 0.1 then rules
     trace = Trace()
     sim.reset_ball(icy, trace=trace)
     out = None
@@ -190,7 +211,7 @@ def test_sort_reproducible():
         [(o.sorted_bin, o.dropped, o.damaged, o.peak_force) for o in b]
     for o in a:
         assert o.dropped or o.sorted_bin in (BallPosition.BIN1, BallPosition.BIN2)
-        assert o.damaged == (o.ball_type.soft and o.peak_force > sim.config.damage_threshold)
+        assert o.damaged == (o.ball_type.soft and o.dent_depth > sim.config.visible_dent)
 
 
 def test_dm_env_episode():

@@ -144,3 +144,67 @@ def test_checks_against_the_mdp(human):
 def test_load_missing_file(tmp_path):
     with pytest.raises(ValueError, match="cannot read"):
         dio.load(tmp_path / "nope.csv")
+
+
+# ------------------------------------------------------------------------------ hostile files
+def test_a_byte_order_mark_is_read(tmp_path, human):
+    path = tmp_path / "bom.csv"
+    path.write_text(GOOD, encoding="utf-8-sig")
+    assert path.read_bytes().startswith(b"\xef\xbb\xbf")
+    (traj,) = dio.load(path, mdp=human)
+    assert traj.actions[2] == Action.MOVE_BIN1
+    assert len(dio.loads("\ufeff" + GOOD)) == 1
+
+
+@pytest.mark.parametrize(
+    ("name", "data", "hint"),
+    [
+        ("latin1.csv", ("# café\n" + GOOD).encode("latin-1"), "Latin-1"),
+        ("utf16.csv", GOOD.encode("utf-16"), "UTF-16"),
+        ("utf16le.csv", GOOD.encode("utf-16-le"), "UTF-16"),  # no BOM: NUL bytes
+        ("utf32.csv", GOOD.encode("utf-32"), "UTF-32"),
+        ("binary.csv", bytes(range(256)) * 4, "binary"),
+        ("png.csv", b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR", "binary"),
+    ],
+)
+def test_a_file_that_is_not_utf8_is_named(tmp_path, name, data, hint):
+    path = tmp_path / name
+    path.write_bytes(data)
+    with pytest.raises(ValueError) as exc:
+        dio.load(path)
+    message = str(exc.value)
+    assert message.startswith(str(path)) and "not UTF-8 text" in message and hint in message
+
+
+@pytest.mark.parametrize(
+    ("header", "column"),
+    [
+        ("episode,step,ball_position,ball_type,holding,time_bin,action,step", "'step'"),
+        ("episode,step,ball_position,ball_type,holding,time_bin,time_bin", "'time_bin'"),
+        ("episode,episode,step,ball_position,ball_type,holding,time_bin,action", "'episode'"),
+    ],
+)
+def test_a_duplicate_column_is_named(header, column):
+    text = GOOD.replace(",".join(dio.COLUMNS), header)
+    with pytest.raises(ValueError, match=rf"line 2: duplicate column {column}"):
+        dio.loads(text)
+
+
+@pytest.mark.parametrize(
+    ("action", "shown"),
+    [("grab_default", "'grab_default'"), ("release", "'release'"), ("?", "'?'"),
+     ("move_bin1|move_bin2", "'move_bin1|move_bin2'"), ("grab_hard", "'grab_default'")],
+)
+def test_an_action_on_the_last_row_is_named(action, shown):
+    text = GOOD.replace("0,4,bin1,2,false,8,", f"0,4,bin1,2,false,8,{action}")
+    with pytest.raises(ValueError, match=r"line 7, field 'action'") as exc:
+        dio.loads(text)
+    assert f"(got {shown})" in str(exc.value)
+    assert "(got 5)" not in str(exc.value)
+
+
+def test_episodes_showing_grasp(demos):
+    assert dio.episodes_showing_grasp(demos) == len(demos)
+    assert dio.episodes_showing_grasp(so.hide_grasp(demos)) == 0
+    hidden = dio.loads(GOOD)  # 'grab' / 'release' hide the force
+    assert dio.episodes_showing_grasp(hidden) == 0

@@ -35,6 +35,13 @@ def test_table1_json_schema(table1_json):
         assert row["sorted"] == sum(b["bin"] is not None and not b["dropped"]
                                     and b["bin"] == (1 if b["type"] in (1, 2) else 2)
                                     for b in row["balls"])
+        # every ball exactly one of sorted / misplaced / dropped, and why
+        assert row["sorted"] + row["misplaced"] + row["dropped"] == 8
+        for b in row["balls"]:
+            assert b["outcome"] in ("sorted", "misplaced", "dropped") and b["reason"]
+            assert b["dropped"] == (b["outcome"] == "dropped")
+        assert row["damaged"] == sum(b["damaged"] for b in row["balls"])
+    assert data["regrasp"] == 0
 
 
 def test_em_damages_fewer_soft_balls_than_maxent(table1_json):
@@ -68,6 +75,14 @@ def test_sort_balls_hook_sees_every_ball_and_changes_nothing():
     assert counts["damaged"] == 0 and len(counts["balls"]) == 4
     with pytest.raises(ValueError, match="n_per_type"):
         pipeline.sort_balls(correct_action, -1)
+
+
+def test_regrasp_option(tmp_path, capsys):
+    outs = pipeline.sort_balls(correct_action, 1, seed=4, regrasp=2)
+    assert all(o.regrasps <= 2 for o in outs) and len(outs) == 4
+    assert main(["table1", "--regrasp", "-1", "--no-progress"]) == 2
+    assert "--regrasp" in capsys.readouterr().err
+    assert main(["replay", "--regrasp", "x", "--no-progress"]) == 2
 
 
 def test_replay_writes_a_readable_recording(tmp_path, capsys):

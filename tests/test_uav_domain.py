@@ -167,3 +167,43 @@ def test_irl_star_not_applicable_to_random_occlusion():
     trajs, *_ = uav.demonstrations(30, "random", seed=1)
     with pytest.raises(ValueError, match="not applicable"):
         irl_star(uav.make_mdp(), trajs)
+
+
+# ------------------------------------------------------------------ the authors' setting
+def test_authors_features_fire_on_a_legal_intended_move():
+    phi = uav.feature_matrix("authors")
+    N, E, Sth, W = range(4)
+    assert phi[S(1, 1), N, 0] == 1 and phi[S(1, 1), Sth, 0] == 0 and phi[S(1, 1), W, 0] == 0
+    assert phi[S(1, 2), E, 0] == 0  # into the wall
+    assert phi[uav.GOAL_STATE, W, 0] == 1 and phi[uav.GOAL_STATE, N, 0] == 0
+    np.testing.assert_array_equal(phi[:, :, 1:], uav.feature_matrix("ours")[:, :, 1:])
+    with pytest.raises(ValueError, match="setting"):
+        uav.feature_matrix("paper")
+
+
+def test_authors_setting():
+    st = uav.get_setting("authors")
+    np.testing.assert_array_equal(st.true_weights, [0.1, 10.0, -10.0])
+    assert st.discount == 0.95 and st.ile_start == "uniform" and st.maxent_init == "simplex"
+    mdp = uav.make_mdp(setting="authors")
+    np.testing.assert_allclose(mdp.initial, 1.0 / 11)
+    pi = uav.expert_policy(mdp, setting="authors")  # stationary: the same at every step
+    assert pi.shape == (5, 11, 4)
+    np.testing.assert_array_equal(pi, np.broadcast_to(pi[0], pi.shape))
+    from irl.discounted import value_iteration
+
+    Q, _ = value_iteration(mdp, st.true_weights, 0.95)
+    np.testing.assert_array_equal(pi[0].argmax(axis=1), Q.argmax(axis=1))
+    N, E = 0, 1
+    assert pi[0, S(3, 3), E] == 1 and pi[0, S(3, 2), N] == 1
+
+
+def test_authors_demonstrations_start_everywhere():
+    _, states, _, _ = uav.demonstrations(400, "none", seed=0, setting="authors")
+    assert set(states[:, 0]) == set(range(11))
+    for s in uav.ABSORBING:  # a start in an absorbing sector stays there (the padding)
+        rows = states[states[:, 0] == s]
+        assert np.all(rows == s)
+    # our setting starts only in the 9 non-absorbing sectors
+    ours = uav.demonstrations(5, "none", seed=3)
+    assert not set(ours[1][:, 0]) & uav.ABSORBING

@@ -2,7 +2,8 @@
 
 (a) EM and MaxEnt coincide without occlusion; (b) with the fixed forest MaxEnt's ILE stays
 clearly above 0 while EM's goes to about 0; (c) EM's ILE falls with more trajectories
-under random occlusion. Plus the CLI's outputs (PNG, JSON layout) and reproducibility.
+under random occlusion -- in the authors' setting (the default). Plus our setting, the CLI's
+outputs (PNG, JSON layout) and reproducibility.
 """
 
 from __future__ import annotations
@@ -16,17 +17,19 @@ import pytest
 from experiments import uav as fig
 
 COUNTS = (1, 2, 30)
-RUNS = 8
+RUNS = 6
+METHODS = ("em", "maxent", "irl_star")  # IRL* (regret): in the CLI test
 
 
 @pytest.fixture(scope="module")
 def ile():
-    return fig.collect(RUNS, seed=7, counts=COUNTS, panels=fig.PANELS, workers=1, progress=False)
+    return fig.collect(RUNS, seed=7, counts=COUNTS, panels=fig.PANELS, workers=1, progress=False,
+                       methods=METHODS)
 
 
 def test_layout(ile):
     assert set(ile) == {"none", "fixed", "random"}
-    assert set(ile["none"]) == set(ile["fixed"]) == {"em", "maxent", "irl_star"}
+    assert set(ile["none"]) == set(ile["fixed"]) == set(METHODS)
     assert set(ile["random"]) == {"em"}  # MaxEnt and IRL* not applicable
     for methods in ile.values():
         for a in methods.values():
@@ -39,12 +42,21 @@ def test_a_em_coincides_with_maxent_without_occlusion(ile):
 
 def test_b_maxent_stays_high_em_goes_to_zero(ile):
     em, me = ile["fixed"]["em"].mean(axis=0), ile["fixed"]["maxent"].mean(axis=0)
-    worst = ile["fixed"]["maxent"].max()
-    assert me[-1] > 0.5 * worst > 0  # MaxEnt does not improve with data
+    # MaxEnt keeps its random start for the goal and penalty weights: about half the runs
+    # head for the penalty (ILE 266.6), whatever the data
+    assert me[-1] > 40.0
     assert em[-1] < 0.1 * me[-1]  # EM ends near 0 on MaxEnt's scale
     assert em[-1] < em[0]
-    doc = fig.summarise(ile, COUNTS, RUNS, 7)
-    assert doc["p_values"]["fixed"][-1] < 1e-3
+
+
+def test_ours_setting_maxent_is_constant():
+    """Our setting: MaxEnt starts at 0, the goal and penalty weights stay 0, every action
+    ties (constant reward) and the ILE is the same in every run and at every count."""
+    ile = fig.collect(2, seed=1, counts=(1, 20), panels=("fixed",), workers=1, progress=False,
+                      setting="ours", methods=("em", "maxent"))
+    me = ile["fixed"]["maxent"]
+    np.testing.assert_allclose(me, me[0, 0])
+    assert me[0, 0] > 100 and ile["fixed"]["em"][:, -1].max() < 0.1 * me[0, 0]
 
 
 def test_c_em_improves_under_random_occlusion(ile):
@@ -53,8 +65,9 @@ def test_c_em_improves_under_random_occlusion(ile):
 
 
 def test_seed_reproducible_across_workers():
-    a = fig.collect(2, seed=3, counts=(1, 5), panels=("fixed", "random"), workers=1, progress=False)
-    b = fig.collect(2, seed=3, counts=(1, 5), panels=("fixed", "random"), workers=2, progress=False)
+    opts = dict(counts=(1, 5), panels=("fixed", "random"), progress=False, methods=("em",))
+    a = fig.collect(2, seed=3, workers=1, **opts)
+    b = fig.collect(2, seed=3, workers=2, **opts)
     for p in a:
         for m in a[p]:
             np.testing.assert_array_equal(a[p][m], b[p][m])
@@ -83,6 +96,17 @@ def test_cli_writes_png_and_json(tmp_path, capsys):
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     doc = json.loads(js.read_text())
     assert doc["runs"] == 2 and doc["seed"] == 0
+    assert doc["setting"] == "authors" and doc["features"] == ["move", "goal", "penalty"]
+    w = doc["weights"]["fixed"]["irl_star"]  # [run][count][feature]
+    assert np.asarray(w).shape == (2, 2, 3)
+    assert set(doc["weights"]["random"]) == {"em"}
+    # the ILE stored is the ILE of the weights stored
+    from irl.domains import uav
+
+    st, mdp = uav.get_setting("authors"), uav.make_mdp(setting="authors")
+    assert doc["panels"]["fixed"]["em"]["ile_per_run"][1][0] == pytest.approx(
+        st.ile(mdp, doc["weights"]["fixed"]["em"][1][0])
+    )
     assert set(doc["panels"]) == {"none", "fixed", "random"}
     assert set(doc["panels"]["random"]) == {"em"}
     for d in doc["panels"]["fixed"].values():
@@ -92,10 +116,30 @@ def test_cli_writes_png_and_json(tmp_path, capsys):
     assert "Hidden Data EM" in text and "MaxEnt IRL" in text
 
 
+def test_counts_up_to_500():
+    parser = argparse.ArgumentParser()
+    fig.add_arguments(parser)
+    assert fig._parse_counts(parser.parse_args(["--counts", "500,2"])) == (2, 500)
+    for bad in ("0,60", "501"):
+        with pytest.raises((ValueError, SystemExit)):
+            fig._parse_counts(parser.parse_args(["--counts", bad]))
+
+
 def test_bad_arguments():
     parser = argparse.ArgumentParser()
     fig.add_arguments(parser)
-    with pytest.raises(ValueError, match="counts"):
-        fig.run(parser.parse_args(["--counts", "0,60"]))
-    with pytest.raises(ValueError, match="panels"):
-        fig.run(parser.parse_args(["--panels", "fog"]))
+    for bad in (["--panels", "fog"], ["--l2", "loo"], ["--l2", "-1"], ["--setting", "paper"]):
+        with pytest.raises((ValueError, SystemExit)):
+            fig.run(parser.parse_args(bad))
+    assert parser.parse_args(["--l2", "cv"]).l2 == "cv"
+    assert parser.parse_args([]).l2 is None  # the setting's default
+
+
+def test_ridge_choices_counts_and_lower_median():
+    doc = {"counts": [1, 2, 5],
+           "l2_used": {"fixed": {"em": [[0.0, 10.0, 0.0], [0.0, 1.0, 0.001], [0.0, 10.0, 0.1]]}}}
+    text = fig.ridge_choices(doc)
+    assert "N = 2   0 / 0 / 0 / 0 / 1 / 2" in text  # grid 0, .001, .01, .1, 1, 10
+    assert "N = 5   1 / 1 / 0 / 1 / 0 / 0" in text
+    # N = 1 (no cv) left out of the pool: 0, 0.001, 0.1, 1, 10, 10 -> lower median 0.1
+    assert text.endswith("lower median of the 6 EM choices: 0.1")

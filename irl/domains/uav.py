@@ -51,17 +51,38 @@ taken there is hidden; a visible step shows its sector and its action.
 
 Demonstrations: ``H = 5`` actions (6 states) from a uniformly random non-absorbing start, sampled
 with the stochastic transitions from the fugitive's policy: by default the *hard-optimal*
-finite-horizon policy for :data:`TRUE_WEIGHTS` (as the authors did: "the policy output from its
-MDP"), or the soft-optimal (maximum causal entropy) one with ``expert="soft"``.
+finite-horizon policy for :data:`TRUE_WEIGHTS` ("the policy output from its MDP"), or the
+soft-optimal (maximum causal entropy) one with ``expert="soft"``.
+
+Settings (``setting=``)
+    ``"ours"`` (default of this module): everything above, scored by the finite-horizon ILE.
+    ``"authors"``: the grid as the authors' code sets it up. ``move`` fires when the
+    intended move leads to another sector (not into the wall or off the grid; in the absorbing
+    sectors too, where the fugitive then stays), true weights :data:`AUTHORS_WEIGHTS`
+    ``= [0.1, 10, -10]``, the expert is the stationary optimal policy of the discounted
+    (:data:`DISCOUNT` ``= 0.95``) infinite-horizon MDP (ties to the lowest action), starts are
+    uniform over all 11 sectors (a trajectory that starts in an absorbing sector stays there,
+    the authors' padding), and the ILE is the discounted one from a uniform start
+    (``irl.ile(..., discount=0.95, start="uniform")``). :class:`Setting` holds these choices.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
+from dataclasses import dataclass
 
 import numpy as np
 
-from irl import MDP, Trajectory, one_hot_policy, optimal_policy, sample_trajectories, soft_policy
+from irl import (
+    MDP,
+    Trajectory,
+    ile,
+    one_hot_policy,
+    optimal_policy,
+    sample_trajectories,
+    soft_policy,
+)
+from irl.discounted import discounted_optimal_policy
 
 WIDTH, HEIGHT = 4, 3
 WALL = (2, 2)
@@ -86,6 +107,39 @@ _INDEX = {xy: i for i, xy in enumerate(SECTORS)}
 TRUE_WEIGHTS = np.array([-1.0, 10.0, -10.0])
 
 OCCLUSIONS = ("none", "fixed", "random")
+#: The authors' weights for (move, goal, penalty); their code keeps weights positive.
+AUTHORS_WEIGHTS = np.array([0.1, 10.0, -10.0])
+#: The authors' discount (expert policy and ILE of the ``"authors"`` setting).
+DISCOUNT = 0.95
+SETTINGS = ("ours", "authors")
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One way of setting up the domain (module docstring, "Settings")."""
+
+    name: str
+    true_weights: np.ndarray
+    #: None: finite-horizon expert and ILE; a number: stationary discounted ones.
+    discount: float | None
+    #: ILE start: None (L1 over states, the paper's formula) or "uniform" (the authors' code).
+    ile_start: str | None
+    #: MaxEnt IRL's starting weights: "zero" or "simplex" (a uniformly random point on it).
+    maxent_init: str
+
+    def ile(self, mdp: MDP, learned_weights) -> float:
+        """ILE of ``learned_weights`` in this setting's convention."""
+        return ile(mdp, self.true_weights, learned_weights, discount=self.discount,
+                   start=self.ile_start)
+
+
+def get_setting(name: str = "ours") -> Setting:
+    """The :class:`Setting` called ``name`` (one of :data:`SETTINGS`)."""
+    if name == "ours":
+        return Setting("ours", TRUE_WEIGHTS.copy(), None, None, "zero")
+    if name == "authors":
+        return Setting("authors", AUTHORS_WEIGHTS.copy(), DISCOUNT, "uniform", "simplex")
+    raise ValueError(f"setting must be one of {SETTINGS}, got {name!r}")
 
 
 def state_index(x: int, y: int) -> int:
@@ -126,25 +180,35 @@ def transition_matrix(success: float = SUCCESS) -> np.ndarray:
     return T
 
 
-def feature_matrix() -> np.ndarray:
+def feature_matrix(setting: str = "ours") -> np.ndarray:
     """Binary ``phi[s, a, k]`` for k = move, goal, penalty (module docstring)."""
+    name = get_setting(setting).name  # validates
     phi = np.zeros((N_STATES, N_ACTIONS, len(FEATURES)))
-    phi[:, :, 0] = 1.0
+    if name == "ours":
+        phi[:, :, 0] = 1.0
+    else:  # a legal intended move: into another sector
+        for s in range(N_STATES):
+            for a in range(N_ACTIONS):
+                phi[s, a, 0] = float(_step(s, a) != s)
     phi[GOAL_STATE, :, 1] = 1.0
     phi[PENALTY_STATE, :, 2] = 1.0
     return phi
 
 
-def initial_distribution() -> np.ndarray:
-    """Uniform over the 9 non-absorbing sectors."""
+def initial_distribution(setting: str = "ours") -> np.ndarray:
+    """Uniform over the 9 non-absorbing sectors (``"ours"``) or all 11 (``"authors"``)."""
+    if get_setting(setting).name == "authors":
+        return np.full(N_STATES, 1.0 / N_STATES)
     p0 = np.zeros(N_STATES)
     p0[list(NON_ABSORBING)] = 1.0 / len(NON_ABSORBING)
     return p0
 
 
-def make_mdp(horizon: int = HORIZON, success: float = SUCCESS) -> MDP:
-    """The fugitive's finite-horizon MDP (``horizon`` actions per trajectory)."""
-    return MDP(transition_matrix(success), feature_matrix(), initial_distribution(), horizon)
+def make_mdp(horizon: int = HORIZON, success: float = SUCCESS, setting: str = "ours") -> MDP:
+    """The fugitive's finite-horizon MDP (``horizon`` actions per trajectory) in a setting."""
+    return MDP(
+        transition_matrix(success), feature_matrix(setting), initial_distribution(setting), horizon
+    )
 
 
 def window_hidden(center: int) -> frozenset[int]:
@@ -168,9 +232,20 @@ def hidden_sets(occlusion: str, n: int, rng: np.random.Generator) -> list[frozen
     raise ValueError(f"occlusion must be one of {OCCLUSIONS}, got {occlusion!r}")
 
 
-def expert_policy(mdp: MDP, expert: str = "hard", weights=TRUE_WEIGHTS) -> np.ndarray:
-    """The fugitive's policy as ``[H, S, A]`` probabilities: hard-optimal or soft-optimal."""
-    w = np.asarray(weights, dtype=float)
+def expert_policy(
+    mdp: MDP, expert: str = "hard", weights=None, setting: str = "ours"
+) -> np.ndarray:
+    """The fugitive's policy as ``[H, S, A]`` probabilities: hard-optimal or soft-optimal.
+
+    ``weights`` default to the setting's true weights. ``"hard"`` is the finite-horizon
+    optimal policy (``"ours"``) or the stationary discounted one repeated ``H`` times
+    (``"authors"``); ``"soft"`` the finite-horizon maximum causal entropy policy.
+    """
+    st = get_setting(setting)
+    w = st.true_weights if weights is None else np.asarray(weights, dtype=float)
+    if expert == "hard" and st.discount is not None:
+        step = discounted_optimal_policy(mdp, w, st.discount)
+        return one_hot_policy(np.broadcast_to(step, (mdp.horizon, mdp.n_states)), mdp.n_actions)
     if expert == "hard":
         return one_hot_policy(optimal_policy(mdp, w), mdp.n_actions)
     if expert == "soft":
@@ -183,7 +258,8 @@ def sample_paths(
 ) -> tuple[np.ndarray, np.ndarray]:
     """``n`` complete paths: states ``[n, H+1]`` and actions ``[n, H]`` (int arrays).
 
-    Starts are uniform over the non-absorbing sectors (drawn first, all at once); then
+    Starts are uniform over the sectors where ``mdp.initial`` is positive (drawn first, all at
+    once; the 9 non-absorbing ones for the ``"ours"`` MDP, all 11 for ``"authors"``); then
     :func:`irl.sample_trajectories` rolls out ``policy [H, S, A]`` (as :func:`expert_policy`
     gives it) with ``mdp``'s transitions.
     """
@@ -191,7 +267,10 @@ def sample_paths(
     policy = np.asarray(policy, dtype=float)
     if policy.shape != (H, S, A):
         raise ValueError(f"policy must have shape [H, S, A]=({H}, {S}, {A}), got {policy.shape}")
-    starts = rng.choice(np.array(NON_ABSORBING), size=n)
+    support = np.flatnonzero(mdp.initial > 0)
+    if not np.allclose(mdp.initial[support], 1.0 / support.size):
+        raise ValueError("mdp.initial must be uniform on its support (uniform starts)")
+    starts = rng.choice(support, size=n)
     paths = sample_trajectories(mdp, policy, starts, rng)
     states = np.array([p.states for p in paths], dtype=np.int64).reshape(n, H + 1)
     actions = np.array([p.actions for p in paths], dtype=np.int64).reshape(n, H)
@@ -215,8 +294,10 @@ def demonstrations(
     seed: int | np.random.Generator | None = 0,
     expert: str = "hard",
     mdp: MDP | None = None,
+    setting: str = "ours",
 ) -> tuple[list[Trajectory], np.ndarray, np.ndarray, list[frozenset[int]]]:
-    """``n`` observed demonstrations and the truth behind them.
+    """``n`` observed demonstrations and the truth behind them (``mdp`` defaults to the
+    setting's).
 
     Returns ``(trajectories, states, actions, hidden)``: the observations, the complete paths
     (``[n, H+1]``, ``[n, H]``) and each trajectory's occluded set.
@@ -224,8 +305,8 @@ def demonstrations(
     if n < 0:
         raise ValueError(f"number of trajectories must be >= 0, got {n}")
     rng = np.random.default_rng(seed)
-    mdp = make_mdp() if mdp is None else mdp
-    pi = expert_policy(mdp, expert)
+    mdp = make_mdp(setting=setting) if mdp is None else mdp
+    pi = expert_policy(mdp, expert, setting=setting)
     states, actions = sample_paths(mdp, pi, n, rng)
     hidden = hidden_sets(occlusion, n, rng)
     trajs = [observe(s, a, h) for s, a, h in zip(states, actions, hidden, strict=True)]

@@ -17,8 +17,9 @@
 
   <default>
     <default class="world">
-      <!-- conaffinity 3: touched by balls/fingers (bit 1) and by arm links (bit 2) -->
-      <geom contype="1" conaffinity="3" condim="3" friction="0.6 0.005 0.0001"
+      <!-- table, centre pad and bins: touched by the balls and by every link of the arm
+           (contype/conaffinity bit 1; pincher.xml's collision geoms use the same bit) -->
+      <geom contype="1" conaffinity="1" condim="3" friction="0.6 0.005 0.0001"
             solref="0.004 1"/>
       <default class="wall">
         <geom type="box" material="bin"/>
@@ -45,8 +46,9 @@
         </default>
       </default>
       <default class="ball_soft">
-        <!-- clay, ~1.8 g/cm^3 -> 7.5 g -->
-        <geom solimp="0.7 0.95 0.002 0.5 2" mass="0.0075"/>
+        <!-- plasticine, ~1.8 g/cm^3 -> 7.5 g; elasto-plastic (sim/clay.py): the permanent dent
+             is the shape, so its remaining elastic contact is as stiff as a hard ball's -->
+        <geom solimp="0.9 0.95 0.001 0.5 2" mass="0.0075"/>
         <default class="ball_soft_red">
           <geom material="red"/>
         </default>

@@ -2,8 +2,9 @@
 
 Format (version 1)
 ------------------
-A UTF-8 CSV file. Lines starting with ``#`` are comments (anywhere). The first other
-line is the header, which must name exactly these columns (in any order)::
+A UTF-8 CSV file (a byte-order mark is allowed). Lines starting with ``#`` are comments
+(anywhere). The first other line is the header, which must name exactly these columns, each
+once (in any order)::
 
     episode,step,ball_position,ball_type,holding,time_bin,action
 
@@ -47,6 +48,7 @@ of states consistent with the others. Example (one ball, the grasp hidden)::
 
 from __future__ import annotations
 
+import codecs
 import csv
 import io
 import itertools
@@ -245,12 +247,18 @@ def loads(text: str, source: str = "<string>", mdp=None) -> list[Trajectory]:
         where = f"{source}, line {line}" + (f", field '{field}'" if field else "")
         raise ValueError(f"{where}: {message}")
 
-    lines = text.splitlines()
+    lines = text.removeprefix("\ufeff").splitlines()  # a UTF-8 byte-order mark
+    if "\x00" in text:
+        fail(1 + text[: text.index("\x00")].count("\n"), None,
+             "not UTF-8 text (it holds NUL bytes: UTF-16 or a binary file?)")
     content = [(i + 1, ln) for i, ln in enumerate(lines) if ln.strip() and not ln.startswith("#")]
     if not content:
         fail(len(lines) or 1, None, "no header line (expected " + ",".join(COLUMNS) + ")")
     header_line, header_text = content[0]
     header = [h.strip() for h in next(csv.reader([header_text]))]
+    twice = sorted({h for h in header if header.count(h) > 1})
+    if twice:
+        fail(header_line, None, "duplicate column " + ", ".join(repr(h) for h in twice))
     if sorted(header) != sorted(COLUMNS):
         missing = sorted(set(COLUMNS) - set(header))
         extra = sorted(set(header) - set(COLUMNS))
@@ -326,7 +334,7 @@ def _close_episode(episode: list[_Row], fail) -> None:
             last.line,
             "action",
             f"the last row of episode {last.episode} must have an empty action "
-            f"(got {last.action!r}); is a row missing?",
+            f"(got {_action_field(last.action)!r}); is a row missing?",
         )
 
 
@@ -365,7 +373,24 @@ def load(path, mdp=None) -> list[Trajectory]:
     """Read a demonstrations file (see the module docstring); see :func:`loads` for ``mdp``."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        data = path.read_bytes()
     except OSError as exc:
         raise ValueError(f"{path}: cannot read ({exc.strerror})") from None
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        boms = {"UTF-32": (codecs.BOM_UTF32_LE, codecs.BOM_UTF32_BE),
+                "UTF-16": (codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE)}
+        found = [name for name, marks in boms.items() if data.startswith(marks)]
+        hint = f"{found[0]}: save it as UTF-8" if found else "Latin-1 or a binary file?"
+        raise ValueError(f"{path}, line {line}: not UTF-8 text (byte {exc.start} is "
+                         f"0x{data[exc.start]:02x}; {hint})") from None
     return loads(text, source=str(path), mdp=mdp)
+
+
+def episodes_showing_grasp(trajectories) -> int:
+    """How many trajectories observe a grasp force: a ``grab_*`` or ``release_*`` action named
+    on its own (not ``grab``, ``release``, ``?`` or a set)."""
+    forces = {int(a) for a in GRAB_ACTIONS | RELEASE_ACTIONS}
+    return sum(any(isinstance(a, int) and a in forces for a in t.actions) for t in trajectories)

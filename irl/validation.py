@@ -1,0 +1,236 @@
+"""Input checks shared by every entry point: options, arrays, policies and demonstrations.
+
+Bad values raise ``ValueError``; values of the wrong type raise :class:`OptionTypeError`,
+which is both a ``TypeError`` and a ``ValueError`` (so code that catches ``ValueError``
+for bad input keeps working). Every message names the option, trajectory or step.
+"""
+
+from __future__ import annotations
+
+import numbers
+from typing import TYPE_CHECKING
+
+import numpy as np
+import scipy.sparse as sp
+
+from .trajectory import Observations, Trajectory, as_observations
+
+if TYPE_CHECKING:
+    from .mdp import MDP
+
+_SUM_TOL = 1e-8
+
+
+class OptionTypeError(TypeError, ValueError):
+    """A value of the wrong type (a ``TypeError`` that is also a ``ValueError``)."""
+
+
+# ---------------------------------------------------------------------------------- options
+def check_int(name: str, value, low: int | None = None, high: int | None = None) -> int:
+    """``value`` as an ``int`` (Python or numpy integer, not bool) within ``[low, high]``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Integral)):
+        raise OptionTypeError(f"{name} must be an integer, got {value!r}")
+    value = int(value)
+    if low is not None and value < low:
+        raise ValueError(f"{name} must be >= {low}, got {value}")
+    if high is not None and value > high:
+        raise ValueError(f"{name} must be <= {high}, got {value}")
+    return value
+
+
+def check_positive_int(name: str, value) -> int:
+    """``value`` as an ``int >= 1``."""
+    return check_int(name, value, low=1)
+
+
+def check_seed(name: str, value) -> int:
+    """A reproducible seed: an ``int >= 0``."""
+    return check_int(name, value, low=0)
+
+
+def check_finite_float(
+    name: str, value, low: float | None = None, high: float | None = None, strict: bool = False
+) -> float:
+    """``value`` as a finite ``float`` within ``[low, high]`` (``(low, high]`` with ``strict``)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise OptionTypeError(f"{name} must be a real number, got {value!r}")
+    value = float(value)
+    if not np.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value}")
+    if low is not None and (value <= low if strict else value < low):
+        raise ValueError(f"{name} must be {'>' if strict else '>='} {low:g}, got {value:g}")
+    if high is not None and value > high:
+        raise ValueError(f"{name} must be <= {high:g}, got {value:g}")
+    return value
+
+
+# ----------------------------------------------------------------------------------- arrays
+def as_real_array(name: str, value, copy: bool = False) -> np.ndarray:
+    """``value`` as a float ndarray; complex, text or object data are refused (never cast)."""
+    arr = np.asarray(value)
+    if np.iscomplexobj(arr):
+        raise ValueError(f"{name} must be real, got complex values (dtype {arr.dtype})")
+    if not (np.issubdtype(arr.dtype, np.number) or arr.dtype == np.bool_):
+        raise OptionTypeError(f"{name} must be numeric, got dtype {arr.dtype}")
+    return np.array(arr, dtype=float, copy=True) if copy else arr.astype(float, copy=False)
+
+
+def check_real_sparse(name: str, matrix) -> None:
+    """Refuse a sparse matrix with complex or non-numeric entries."""
+    if not sp.issparse(matrix):
+        return
+    if np.issubdtype(matrix.dtype, np.complexfloating):
+        raise ValueError(f"{name} must be real, got complex values (dtype {matrix.dtype})")
+    if not (np.issubdtype(matrix.dtype, np.number) or matrix.dtype == np.bool_):
+        raise OptionTypeError(f"{name} must be numeric, got dtype {matrix.dtype}")
+
+
+def check_reward_range(mdp: MDP, weight_bound: float, name: str = "max_weight") -> None:
+    """Refuse features so large that weights within ``±weight_bound`` overflow the values.
+
+    The soft values add up ``H`` rewards ``|w . phi| <= weight_bound * sum_k max|phi_k|``.
+    """
+    bound = weight_bound * float(mdp.feature_scale.sum())
+    if not np.isfinite(mdp.horizon * (bound + np.log(mdp.n_actions) + 1.0)):
+        raise ValueError(
+            f"features up to {mdp.feature_scale.max():.3g} with {name}={weight_bound:g} "
+            "give rewards (and values over the horizon) beyond the float range; rescale "
+            "the features"
+        )
+
+
+# --------------------------------------------------------------------------------- policies
+def check_policy(mdp: MDP, policy, normalised: bool = True, applicable: bool = True):
+    """A policy as action-major probabilities ``[H, A, S]``.
+
+    ``policy`` is deterministic ``[H, S]`` (integer action indices in range) or stochastic
+    ``[H, S, A]`` (finite, non-negative rows summing to 1; with ``normalised=False`` any
+    positive sum, and the rows are returned as given). With ``applicable`` it may put no
+    mass on an inapplicable action.
+    """
+    H, S, A = mdp.horizon, mdp.n_states, mdp.n_actions
+    arr = np.asarray(policy)
+    if arr.shape == (H, S):
+        if not np.issubdtype(arr.dtype, np.integer):
+            raise ValueError(
+                f"a deterministic policy must hold integer action indices, got dtype {arr.dtype}"
+            )
+        bad = np.argwhere((arr < 0) | (arr >= A))
+        if bad.size:
+            t, s = bad[0]
+            raise ValueError(
+                f"policy actions must be in [0, {A}): policy[t={t}, s={s}] = {arr[t, s]}"
+            )
+        probs = np.zeros((H, A, S))
+        np.put_along_axis(probs, arr[:, None, :], 1.0, axis=1)
+    elif arr.shape == (H, S, A):
+        probs = as_real_array("policy", arr).transpose(0, 2, 1)
+        if not np.all(np.isfinite(probs)):
+            raise ValueError("policy contains NaN or inf")
+        if np.any(probs < 0):
+            raise ValueError("policy has negative probabilities")
+        sums = probs.sum(axis=1)  # [H, S]
+        bad = np.argwhere(np.abs(sums - 1.0) > _SUM_TOL if normalised else ~(sums > 0))
+        if bad.size:
+            t, s = bad[0]
+            raise ValueError(
+                "stochastic policy rows must be distributions over actions: "
+                f"policy[t={t}, s={s}, :] sums to {sums[t, s]:.12g}"
+            )
+    else:
+        raise ValueError(
+            f"policy must be [H, S]=({H}, {S}) or [H, S, A]=({H}, {S}, {A}), "
+            f"got shape {arr.shape}"
+        )
+    if applicable and not mdp.all_applicable:
+        bad = np.argwhere((probs > 0) & ~mdp.applicable.T[None])
+        if bad.size:
+            t, a, s = bad[0]
+            raise ValueError(f"policy takes inapplicable action {a} in state {s} at t={t}")
+    return probs
+
+
+# --------------------------------------------------------------------------- demonstrations
+def check_demonstrations(mdp: MDP, trajectories) -> Observations:
+    """Check demonstrations against ``mdp`` and stack their evidence (every learner's first step).
+
+    Checks types, ranges and the horizon (:func:`irl.trajectory.as_observations`), then that
+    every trajectory has positive probability under the MDP's structure -- initial
+    distribution, applicable actions and transitions -- for *some* policy: a forward pass
+    over the sets of states and actions the observations allow (the support of the E-step's
+    forward messages, which is the same for every soft policy). An observation that no
+    completion can produce raises ``ValueError`` naming the trajectory, the step and what
+    is impossible.
+    """
+    if isinstance(trajectories, Trajectory):
+        trajectories = [trajectories]
+    obs = as_observations(mdp, trajectories)
+    _check_possible(mdp, obs)
+    return obs
+
+
+def _describe(support: np.ndarray, limit: int = 8) -> str:
+    idx = np.flatnonzero(support).tolist()
+    if len(idx) == 1:
+        return str(idx[0])
+    more = f", ... ({len(idx)} in all)" if len(idx) > limit else ""
+    return "one of {" + ", ".join(map(str, idx[:limit])) + more + "}"
+
+
+def _check_possible(mdp: MDP, obs: Observations) -> None:
+    """Forward pass over supports; raises at the first impossible step of any trajectory."""
+    H = mdp.horizon
+    obs = obs.collapsed()  # once per distinct trajectory (memory O(rows), not O(N))
+    index = getattr(obs, "index", None)  # merged rows name their first trajectory
+    owner = np.arange(obs.state_ev.shape[2])
+    if index is not None:
+        owner = np.unique(index, return_index=True)[1]
+
+    def impossible(n: int, step: int, what: str) -> ValueError:
+        return ValueError(f"trajectory {owner[n]}, step {step}: {what}")
+
+    Es = obs.state_ev > 0  # [H+1, S, N]
+    Ga = obs.action_ev > 0  # [H, A, N]
+    app = mdp.applicable.T[:, :, None]  # [A, S, 1]
+    alpha = (mdp.initial[:, None] > 0) & Es[0]  # states possible at step t given the past
+    dead = np.flatnonzero(~alpha.any(axis=0))
+    if dead.size:
+        n = int(dead[0])
+        raise impossible(
+            n, 0, f"the observed state {_describe(Es[0, :, n])} has probability 0 under the "
+            "MDP's initial distribution"
+        )  # fmt: skip
+    for t in range(H):
+        joint = alpha[None] & app & Ga[t][:, None, :]  # [A, S, N]
+        dead = np.flatnonzero(~joint.any(axis=(0, 1)))
+        if dead.size:
+            n = int(dead[0])
+            raise impossible(
+                n, t, f"the observed action {_describe(Ga[t, :, n])} is not applicable in the "
+                f"state {_describe(alpha[:, n])} possible there"
+            )  # fmt: skip
+        nxt = (mdp.push_forward(joint.astype(float)) > 0) & Es[t + 1]  # [S, N]
+        dead = np.flatnonzero(~nxt.any(axis=0))
+        if dead.size:
+            n = int(dead[0])
+            came = joint[:, :, n]
+            raise impossible(
+                n, t + 1, f"the observed state {_describe(Es[t + 1, :, n])} has transition "
+                f"probability 0 from state {_describe(came.any(axis=0))} with action "
+                f"{_describe(came.any(axis=1))} at step {t}"
+            )  # fmt: skip
+        alpha = nxt
+
+
+__all__ = [
+    "OptionTypeError",
+    "as_real_array",
+    "check_demonstrations",
+    "check_finite_float",
+    "check_int",
+    "check_policy",
+    "check_positive_int",
+    "check_real_sparse",
+    "check_reward_range",
+    "check_seed",
+]
