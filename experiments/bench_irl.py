@@ -185,7 +185,7 @@ def roofline(mdp: MDP, w, measured: float) -> str:
     dsl = np.ascontiguousarray(dat.reshape(W, -1)[:, :m].ravel())
     base = np.zeros(m)
     reps = 200
-    gather = best_time(lambda: [_kernels._ell_product(isl, dsl, W, x, base, out)
+    gather = best_time(lambda: [_kernels.ell_product(isl, dsl, W, x, base, out)
                                 for _ in range(reps)], 5) / (reps * W * m)  # fmt: skip
     q = -5 * rng.random(m)
     k = m // A

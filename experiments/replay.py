@@ -219,6 +219,7 @@ def record_run(method: str, seed: int, out: Path, cal: calibration.Calibration,
             texts=sorted(texts),
             events=sorted(events),
             app_id=f"emirl_{method}_seed{seed}",
+            geom_shape={ball_geom: np.concatenate(shapes)},  # the clay ball's dents
         )
     result = score(outcomes)
     result["frames"] = int(times.size)

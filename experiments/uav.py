@@ -54,12 +54,10 @@ DEFAULT_RUNS = 30
 SETTINGS = ("authors", "ours")
 SETTING_TITLES = {"authors": "the authors' setting and ILE", "ours": "our setting and ILE"}
 DEFAULT_SETTING = "authors"
-#: Ridge of the MaxEnt dual (MaxEnt IRL and every EM M-step), per setting. Without one, the
-#: soft model fitted to a hard-optimal expert runs its weights to the box |w| <= 100
-#: (``irl.maxent.MAX_WEIGHT``). README.md, "Figure 3", shows the ILE with no ridge, with
-#: ``--l2 cv`` (held-out observed-data likelihood, :mod:`irl.selection`) and with this
-#: default, and which ridges cv picks.
-DEFAULT_L2 = {"authors": 0.1, "ours": 0.1}
+#: Ridge of the MaxEnt dual (MaxEnt IRL and every EM M-step), per setting: the median of the
+#: ridges ``--l2 cv`` picks for EM, ``emirl uav --runs 20 --l2 cv --methods em --counts
+#: 2,5,10,50 --panels fixed,random`` (its last line; README.md, "Figure 3").
+DEFAULT_L2 = {"authors": 0.001, "ours": 0.001}
 #: The authors' public code, re-run with the goal column hidden, exact E-step, 40 runs
 #: (their setting and ILE): mean ILE at N = 2, 5, 10, 50 trajectories.
 AUTHORS_CODE = {

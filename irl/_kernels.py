@@ -136,7 +136,7 @@ def softmax_step(q, A, S, pi, V, log_pi, m, lt, want_log):  # pragma: no cover -
 
 
 @_compiled()
-def _ell_product(idx, dat, W, x, base, out):  # pragma: no cover - compiled
+def ell_product(idx, dat, W, x, base, out):  # pragma: no cover - compiled
     """``out = base + M x`` for ``M`` in padded-row (ELL) form: ``idx, dat [W * n]`` slot-major
     (slot ``k`` of row ``i`` at ``k * n + i``, padding ``0`` with weight ``0``). Each slot
     is a contiguous sweep over the rows, which LLVM vectorises with gathers."""
@@ -152,7 +152,7 @@ def _ell_product(idx, dat, W, x, base, out):  # pragma: no cover - compiled
 @_compiled()
 def soft_backward1(idx, dat, W, r, applicable, S, H, want_log):  # pragma: no cover
     """:func:`soft_backward` for one reward vector ``r [A*S]`` (``applicable [A*S]``), the
-    transitions in ELL form (:func:`_ell_product`, rows ``a*S + s``): ``pi [H, A*S]``,
+    transitions in ELL form (:func:`ell_product`, rows ``a*S + s``): ``pi [H, A*S]``,
     ``log_pi`` (``[H, A*S]``, or empty) and ``V [H+1, S]``."""
     AS = r.shape[0]
     A = AS // S
@@ -169,7 +169,7 @@ def soft_backward1(idx, dat, W, r, applicable, S, H, want_log):  # pragma: no co
         if t == H - 1:
             q[:] = base
         else:  # V is finite: every state has an applicable action
-            _ell_product(idx, dat, W, V[t + 1], base, q)
+            ell_product(idx, dat, W, V[t + 1], base, q)
         softmax_step(q, A, S, pi[t], V[t], log_pi[t] if want_log else q, m, lt, want_log)
     return pi, log_pi, V
 
@@ -193,7 +193,7 @@ def forward_occupancy1(idx_t, dat_t, W, pi, d0):  # pragma: no cover - compiled
                 x[o + s] = xi
                 occ[o + s] += xi
         if t < H - 1:
-            _ell_product(idx_t, dat_t, W, x, zero, d)
+            ell_product(idx_t, dat_t, W, x, zero, d)
     return occ
 
 

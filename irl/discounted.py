@@ -14,12 +14,13 @@ import scipy.sparse.linalg as spla
 
 from .mdp import MDP, check_weights
 from .planning import greedy_actions, rewards
+from .validation import OptionTypeError
 
 
 def check_discount(discount) -> float:
     """``discount`` as a float in ``[0, 1)``; TypeError for a non-number, ValueError outside."""
     if isinstance(discount, bool) or not isinstance(discount, (int, float, np.floating)):
-        raise TypeError(f"discount must be a number in [0, 1), got {discount!r}")
+        raise OptionTypeError(f"discount must be a number in [0, 1), got {discount!r}")
     if not 0.0 <= float(discount) < 1.0:
         raise ValueError(f"discount must lie in [0, 1), got {discount}")
     return float(discount)

@@ -47,7 +47,7 @@ class MDP:
         self._T = self._validate_transition(transition)  # (A*S, S), action-major
         self._TT = self._T.T.tocsr() if sp.issparse(self._T) else self._T.T
 
-        initial = _check_initial(initial, n_states)
+        initial = check_initial(initial, n_states)
         horizon = _check_horizon(horizon)
 
         if applicable is None:
@@ -211,7 +211,7 @@ class MDP:
         if "horizon" in changes:
             new.horizon = _check_horizon(changes["horizon"])
         if "initial" in changes:
-            new.initial = _check_initial(changes["initial"], self.n_states)
+            new.initial = check_initial(changes["initial"], self.n_states)
         if "features" in changes:
             new._set_features(_check_features(changes["features"], self.n_states, self.n_actions))
         return new
@@ -241,7 +241,7 @@ def _check_features(features, n_states: int | None = None, n_actions: int | None
     return features
 
 
-def _check_initial(initial, n_states: int) -> np.ndarray:
+def check_initial(initial, n_states: int) -> np.ndarray:
     initial = as_real_array("initial", initial, copy=True)
     if initial.shape != (n_states,):
         raise ValueError(f"initial must have shape [S]=({n_states},), got {initial.shape}")

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from .discounted import discounted_optimal_policy, policy_evaluation
-from .mdp import MDP, _check_initial, check_weights
+from .mdp import MDP, check_initial, check_weights
 from .planning import hard_backward, optimal_policy, policy_value, rewards
+from .validation import OptionTypeError
 
 
 def ile(mdp: MDP, true_weights, learned_weights, *, discount=None, start=None) -> float:
@@ -52,5 +53,5 @@ def _check_start(mdp: MDP, start):
             raise ValueError(f"start must be None, 'uniform' or a distribution, got {start!r}")
         return np.full(mdp.n_states, 1.0 / mdp.n_states)
     if not isinstance(start, (list, tuple, np.ndarray)):
-        raise TypeError(f"start must be None, 'uniform' or an array [S], got {type(start)}")
-    return _check_initial(start, mdp.n_states)
+        raise OptionTypeError(f"start must be None, 'uniform' or an array [S], got {type(start)}")
+    return check_initial(start, mdp.n_states)

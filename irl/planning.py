@@ -14,7 +14,7 @@ import scipy.sparse as sp
 
 from . import _kernels
 from .mdp import MDP, check_weights
-from .validation import check_policy
+from .validation import OptionTypeError, check_policy
 
 #: Default working-memory budget (bytes) of the E-step and the model expectation: trajectories
 #: and restarts are processed in chunks sized so that the temporary arrays stay within it.
@@ -26,7 +26,7 @@ def check_memory_budget(memory_budget) -> int:
     if memory_budget is None:
         return DEFAULT_MEMORY_BUDGET
     if isinstance(memory_budget, bool) or not isinstance(memory_budget, (int, float, np.number)):
-        raise TypeError(f"memory_budget must be a number of bytes, got {memory_budget!r}")
+        raise OptionTypeError(f"memory_budget must be a number of bytes, got {memory_budget!r}")
     if not np.isfinite(memory_budget) or memory_budget <= 0:
         raise ValueError(f"memory_budget must be a positive number of bytes, got {memory_budget}")
     return int(memory_budget)
@@ -69,7 +69,7 @@ _ELL_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 def _ell(M: sp.csr_matrix):
     """``(idx int32, dat float64, W)``: ``M`` in the slot-major ELL form of
-    :func:`irl._kernels._ell_product`, or ``None`` when that pads too much."""
+    :func:`irl._kernels.ell_product`, or ``None`` when that pads too much."""
     n = M.shape[0]
     counts = np.diff(M.indptr)
     W = int(counts.max()) if n else 0

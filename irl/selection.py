@@ -23,6 +23,7 @@ import numpy as np
 from .inference import posterior
 from .mdp import MDP
 from .trajectory import Observations, as_observations
+from .validation import OptionTypeError
 
 #: Ridges tried by ``l2="cv"`` (0 and five decades).
 L2_GRID: tuple[float, ...] = (0.0, 0.001, 0.01, 0.1, 1.0, 10.0)
@@ -96,7 +97,7 @@ def check_l2(l2) -> float | str:
             raise ValueError(f"l2 must be a number >= 0 or 'cv', got {l2!r}")
         return l2
     if isinstance(l2, bool) or not isinstance(l2, (int, float, np.integer, np.floating)):
-        raise TypeError(f"l2 must be a number >= 0 or 'cv', got {l2!r}")
+        raise OptionTypeError(f"l2 must be a number >= 0 or 'cv', got {l2!r}")
     if not np.isfinite(l2) or l2 < 0:
         raise ValueError(f"l2 must be a finite number >= 0 or 'cv', got {l2}")
     return float(l2)

@@ -12,6 +12,9 @@ Works for any ``mujoco.MjModel``. Layout of a recording (rerun-sdk 0.41):
   (``geom_pos``/``geom_quat``), coloured by ``geom_rgba`` (or its material's ``mat_rgba`` when the
   geom keeps MuJoCo's default grey). Planes become thin boxes, meshes and height fields
   ``Mesh3D``.
+- ``geom_shape`` geoms (a clay ball's dents): instead of the static shape, a ``Transform3D``
+  (``geom_pos``, the recorded ``geom_quat``) and ``Ellipsoids3D`` half-sizes per frame on
+  ``sim_time`` (colour and fill mode static), so a dented ball looks dented in the viewer.
 - ``scalars`` at their own paths (e.g. ``gripper/force``) as ``Scalars`` on ``sim_time``.
 - ``texts`` as ``TextLog`` (level INFO) at their own paths; ``events`` as ``TextLog`` level WARN
   at ``events`` and as ``Scalars`` 1.0 markers at ``events/marker`` so they show on plots.
@@ -189,12 +192,14 @@ def log_model(
     *,
     root: str = "world",
     geom_groups: Sequence[int] | None = DEFAULT_GEOM_GROUPS,
+    dynamic: frozenset[int] = frozenset(),
 ) -> list[str]:
     """Log the model's static geometry to ``recording``; returns the body entity paths.
 
     Every geom whose group is in ``geom_groups`` (None: all groups) and whose alpha is > 0 is
     logged as a static child of its body entity at its body-relative pose. Unsupported geom
-    types (sdf, flex, skin) are skipped.
+    types (sdf, flex, skin) are skipped. Geoms in ``dynamic`` get only their static colour and
+    fill mode (their pose and size are logged per frame by :func:`write_recording`).
     """
     if not isinstance(model, mujoco.MjModel):
         raise ValueError(f"model must be a mujoco.MjModel, got {type(model).__name__}")
@@ -208,6 +213,10 @@ def log_model(
             continue
         rgba = _geom_rgba(model, g)
         if rgba[3] <= 0.0:
+            continue
+        if g in dynamic:
+            recording.log(gpaths[g], rr.Ellipsoids3D.from_fields(
+                colors=[_rgba_u8(rgba)], fill_mode="solid"), static=True, strict=True)
             continue
         arch = _geom_archetype(model, g, _rgba_u8(rgba))
         if arch is None:
@@ -311,6 +320,39 @@ def _check_events(events) -> tuple[list[float], list[str]]:
 # --------------------------------------------------------------------------- writing
 
 
+def _check_geom_shape(model, n: int, geom_shape) -> dict[int, np.ndarray]:
+    """geom id -> [N, 8] rows (type, size x3, quat x4, w,x,y,z) of sphere/ellipsoid geoms."""
+    if geom_shape is None:
+        return {}
+    if not isinstance(geom_shape, Mapping):
+        raise ValueError(f"geom_shape must map geom ids to [N, 8] arrays, got {geom_shape!r}")
+    G = mujoco.mjtGeom
+    out = {}
+    for g, rows in geom_shape.items():
+        if isinstance(g, bool) or not isinstance(g, (int, np.integer)) or not (
+            0 <= int(g) < model.ngeom
+        ):
+            raise ValueError(f"geom_shape key must be a geom id in 0..{model.ngeom - 1}, got {g!r}")
+        r = np.asarray(rows, dtype=np.float64)
+        if r.shape != (n, 8) or not np.all(np.isfinite(r)):
+            raise ValueError(
+                f"geom_shape[{g}] must be finite with shape (N={n}, 8), got {r.shape}"
+            )
+        kinds = r[:, 0].astype(int)
+        if not np.all(np.isin(kinds, [G.mjGEOM_SPHERE, G.mjGEOM_ELLIPSOID])):
+            raise ValueError(f"geom_shape[{g}] rows must be spheres or ellipsoids")
+        if np.any(np.linalg.norm(r[:, 4:8], axis=1) == 0.0):
+            raise ValueError(f"geom_shape[{g}] has a zero-norm quaternion")
+        out[int(g)] = r
+    return out
+
+
+def _shape_half_sizes(rows: np.ndarray) -> np.ndarray:
+    """Ellipsoid half-sizes [N, 3] of shape rows (a sphere's radius on all three axes)."""
+    sphere = rows[:, 0].astype(int) == mujoco.mjtGeom.mjGEOM_SPHERE
+    return np.where(sphere[:, None], rows[:, [1]], rows[:, 1:4])
+
+
 def _send_text(rec: rr.RecordingStream, path: str, ts, texts, level: str) -> None:
     order = np.argsort(np.asarray(ts, dtype=np.float64), kind="stable")
     t = np.asarray(ts, dtype=np.float64)[order]
@@ -337,6 +379,7 @@ def write_recording(
     root: str = "world",
     geom_groups: Sequence[int] | None = DEFAULT_GEOM_GROUPS,
     event_markers: bool = True,
+    geom_shape: Mapping[int, object] | None = None,
 ) -> Path:
     """Write a .rrd recording of a MuJoCo run and return its path.
 
@@ -345,9 +388,11 @@ def write_recording(
     ``scalars``: path -> values [N] on ``times``, or path -> (t [M], values [M]) on its own
     times; NaN marks gaps. ``texts``: (time, entity path, text) as INFO ``TextLog``.
     ``events``: (time, label) as WARN ``TextLog`` at ``events`` (and, if ``event_markers``,
-    a 1.0 ``Scalars`` point at ``events/marker``). Input is validated before the file is
-    opened; bad input raises ValueError. Uses its own ``RecordingStream`` (no global state,
-    no viewer, no network).
+    a 1.0 ``Scalars`` point at ``events/marker``). ``geom_shape``: geom id -> [N, 8] rows (type,
+    size x3, quat x4 in its body) of sphere/ellipsoid geoms whose shape changes, e.g.
+    :attr:`sim.pincher_sim.Trace.ball_shape`; logged per frame. Input is validated before the
+    file is opened; bad input raises ValueError. Uses its own ``RecordingStream`` (no global
+    state, no viewer, no network).
     """
     if not isinstance(model, mujoco.MjModel):
         raise ValueError(f"model must be a mujoco.MjModel, got {type(model).__name__}")
@@ -358,6 +403,7 @@ def write_recording(
     scalar_items = _check_scalars({} if scalars is None else scalars, t)
     text_groups = _check_texts(texts)
     event_ts, event_labels = _check_events(events)
+    shapes = _check_geom_shape(model, t.size, geom_shape)
     root = _check_path(root, "root")
     if geom_groups is not None:
         try:
@@ -370,8 +416,24 @@ def write_recording(
     rec = rr.RecordingStream(app_id, recording_id=recording_id)
     rec.save(out)
     try:
-        bodies = log_model(rec, model, root=root, geom_groups=geom_groups)
+        bodies = log_model(rec, model, root=root, geom_groups=geom_groups,
+                           dynamic=frozenset(shapes))
         index = [rr.TimeColumn(TIMELINE, duration=t)]
+        gpaths = geom_paths(model, root)
+        for g, rows in shapes.items():
+            if geom_groups is not None and int(model.geom_group[g]) not in geom_groups:
+                continue
+            pos_g = np.broadcast_to(model.geom_pos[g], (t.size, 3)).astype(np.float32)
+            rec.send_columns(
+                gpaths[g],
+                indexes=index,
+                columns=[
+                    *rr.Transform3D.columns(translation=pos_g,
+                                            quaternion=_xyzw(rows[:, 4:8]).astype(np.float32)),
+                    *rr.Ellipsoids3D.columns(half_sizes=_shape_half_sizes(rows).astype(np.float32)),
+                ],
+                strict=True,
+            )
         quat_xyzw = _xyzw(quat).astype(np.float32)
         pos32 = pos.astype(np.float32)
         for b in range(1, model.nbody):

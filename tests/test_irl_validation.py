@@ -186,7 +186,7 @@ LEARNERS = {
     "hidden_data_em": lambda mdp, trajs: hidden_data_em(mdp, trajs, restarts=1, max_iter=2),
 }
 IMPOSSIBLE = [
-    # the example of an impossible observation: state 1 observed after a transition that always goes to 0
+    # an impossible observation: state 1 seen after a transition that always goes to 0
     (dict(), [Trajectory([0, 1, 0, 0], [0, 1, 0])], r"trajectory 0, step 1: .*state 1"),
     (dict(sparse=True), [Trajectory([0, 1, 0, 0], [0, 1, 0])], r"trajectory 0, step 1"),
     # the second trajectory, late in the horizon

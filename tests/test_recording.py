@@ -282,3 +282,37 @@ def test_geom_poses_match_mujoco(model, trace, tmp_path):
     in_body = np.array(sorted(tuple(np.round(gpos + _quat_rotate(gquat, v), 5)) for v in verts))
     given = np.array(sorted([(0, 0, 0), (0.05, 0, 0), (0, 0.05, 0), (0, 0, 0.05)]), float)
     np.testing.assert_allclose(in_body, given, atol=1e-5)
+
+
+def test_dented_ball_half_sizes_follow_the_trace(tmp_path):
+    """A clay ball pinched by the default grasp: the recording logs its geom per frame, and the
+    logged half-sizes and quaternion are the trace's ``ball_shape`` (a sphere, then flattened)."""
+    from functools import partial
+
+    from irl.domains.sorting.vocabulary import BallType, correct_action
+    from sim.pincher_sim import PincherSim, Trace
+    from sim.runner import run_ball
+
+    sim = PincherSim()
+    trace = Trace(every=20)
+    run_ball(sim, BallType.SOFT_RED, partial(correct_action, gentle=False),
+             np.random.default_rng(0), trace=trace)
+    arr = trace.arrays()
+    rows = arr["ball_shape"]
+    g = int(sim.scene.ball_geom[0])
+    path = write_recording(tmp_path / "dent.rrd", sim.model, arr["times"], arr["xpos"],
+                           arr["xquat"], geom_shape={g: rows})
+    ents, _ = read_back(path)
+    e = ents[geom_paths(sim.model)[g]]
+    assert e[TIMELINE] >= 1 and "Ellipsoids3D:colors" in e["columns"]
+    half = np.array([r[0] for r in column(e, "Ellipsoids3D:half_sizes")])
+    quat = np.array([r[0] for r in column(e, "Transform3D:quaternion")])
+    want = np.where((rows[:, 0] == mujoco.mjtGeom.mjGEOM_SPHERE)[:, None], rows[:, [1]],
+                    rows[:, 1:4])
+    np.testing.assert_allclose(half, want, atol=1e-7)
+    np.testing.assert_allclose(quat, rows[:, [5, 6, 7, 4]], atol=1e-7)
+    assert np.ptp(half.min(axis=1)) > 2.5e-4  # dented during the run: the shortest axis shrank
+    assert half[0].min() == pytest.approx(half[0].max())  # round before the pinch
+    with pytest.raises(ValueError, match="geom_shape"):
+        write_recording(tmp_path / "bad.rrd", sim.model, arr["times"], arr["xpos"],
+                        arr["xquat"], geom_shape={g: rows[:-1]})

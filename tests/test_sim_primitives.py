@@ -80,11 +80,14 @@ def test_primitives_reach_waypoints(nominal):
     assert np.linalg.norm(sim.tool_pos - [*xy, cfg.z_carry]) < 0.003
     trace = Trace(every=1)
     sim.trace = trace
+    # closed loop: the gentle release lowers the *ball* centre to z_place, so the tool aims
+    # at z_place plus the ball's measured offset below the tool point in the grip
+    planned = cfg.z_place + (sim.tool_pos[2] - sim.ball_pos[2])
     sim.execute(Action.RELEASE_GENTLE)
     tool_body = sim.model.site_bodyid[sim.scene.tool_site]
     lowest = trace.arrays()["xpos"][:, tool_body, 2].min()
     # the wrist body sits 0.085 m above the tool point when pointing down
-    assert abs(lowest - 0.085 - cfg.z_place) < 0.003
+    assert abs(lowest - 0.085 - planned) < 0.003
     assert sim.in_bin() == BallPosition.BIN1 and not sim.damaged
 
 

@@ -28,7 +28,7 @@
   <joint name="pan" type="revolute">
     <parent link="base_link"/><child link="pan_link"/><origin xyz="0 0 0.1" rpy="0 0 0"/>
     <axis xyz="0 0 1"/><limit lower="-2.617" upper="2.617" effort="1.5" velocity="6.18"/>
-    <dynamics damping="0.05" friction="0.005"/>
+    <dynamics damping="0.2427" friction="0.005"/>
   </joint>
   <link name="shoulder_link">
     <inertial><origin xyz="-0.0001214 0.0002859 0.071335"/><mass value="0.123527"/>
@@ -46,7 +46,7 @@
   <joint name="shoulder" type="revolute">
     <parent link="pan_link"/><child link="shoulder_link"/><origin xyz="0 0 0.04" rpy="0 0 0"/>
     <axis xyz="0 1 0"/><limit lower="-2.2" upper="2.16" effort="1.5" velocity="6.18"/>
-    <dynamics damping="0.05" friction="0.005"/>
+    <dynamics damping="0.2427" friction="0.005"/>
   </joint>
   <link name="elbow_link">
     <inertial><origin xyz="-0.0001214 0.0002859 0.071335"/><mass value="0.123527"/>
@@ -64,7 +64,7 @@
   <joint name="elbow" type="revolute">
     <parent link="shoulder_link"/><child link="elbow_link"/><origin xyz="0 0 0.105" rpy="0 0 0"/>
     <axis xyz="0 1 0"/><limit lower="-2.42" upper="2.38" effort="1.5" velocity="6.18"/>
-    <dynamics damping="0.05" friction="0.005"/>
+    <dynamics damping="0.2427" friction="0.005"/>
   </joint>
   <link name="wrist_link">
     <inertial><origin xyz="-0.009296 -5.5e-07 0.043026"/><mass value="0.114089"/>
@@ -81,7 +81,7 @@
   <joint name="wrist" type="revolute">
     <parent link="elbow_link"/><child link="wrist_link"/><origin xyz="0 0 0.105" rpy="0 0 0"/>
     <axis xyz="0 1 0"/><limit lower="-1.72" upper="1.68" effort="1.5" velocity="6.18"/>
-    <dynamics damping="0.05" friction="0.005"/>
+    <dynamics damping="0.2427" friction="0.005"/>
   </joint>
   <link name="tool"/>
   <joint name="tool_fixed" type="fixed">

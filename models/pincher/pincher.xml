@@ -14,29 +14,35 @@
 
   <default>
     <default class="pincher">
-      <!-- AX-12A: geared 254:1, reflected rotor inertia ~5e-3 kg m^2, light viscous loss -->
-      <joint damping="0.05" armature="0.005" frictionloss="0.005"/>
+      <!-- AX-12A: geared 254:1, reflected rotor inertia ~5e-3 kg m^2; damping = the DC motor's
+           torque-speed line, stall torque / no-load speed = 1.5 N m / 6.18 rad/s = 0.2427
+           N m s/rad (back-EMF and the gear's viscous loss together: the no-load speed is
+           measured with both): at full duty the torque falls from stall to 0 at no-load -->
+      <joint damping="0.2427" armature="0.005" frictionloss="0.005"/>
       <!-- AX-12A servo (README "Servos"): the motor's speed loop in the physics: ctrl = joint
-           velocity (rad/s), clamped by ctrlrange to the no-load speed 6.18 rad/s; torque =
-           kv (ctrl - qdot) within the stall torque 1.5 N m (12 V). The servo's position loop
+           velocity (rad/s), clamped by ctrlrange to the no-load speed 6.18 rad/s; drive
+           kv (ctrl - qdot) within the stall torque 1.5 N m (12 V), i.e. duty u in [-1, 1];
+           with the joints' back-EMF damping the joint torque is 1.5 (u - qdot / 6.18), the DC
+           motor line. At 6.18 rad/s the joint damping already brakes with the stall torque,
+           so no external torque below 1.5 N m pushes a joint past it. The servo's position loop
            (goal register, 0.29 deg steps) is the firmware, run by sim/pincher_sim.py; the
            physics, not the primitives, enforces the speed limit. -->
       <velocity kv="10" ctrlrange="-6.18 6.18" forcerange="-1.5 1.5"/>
       <!-- one class per joint: axis, range (turtlebot_arm URDF), damping, armature, frictionloss -->
       <default class="pan">
-        <joint axis="0 0 1" range="-2.617 2.617" damping="0.05" armature="0.005"
+        <joint axis="0 0 1" range="-2.617 2.617" damping="0.2427" armature="0.005"
                frictionloss="0.005"/>
       </default>
       <default class="shoulder">
-        <joint axis="0 1 0" range="-2.2 2.16" damping="0.05" armature="0.005"
+        <joint axis="0 1 0" range="-2.2 2.16" damping="0.2427" armature="0.005"
                frictionloss="0.005"/>
       </default>
       <default class="elbow">
-        <joint axis="0 1 0" range="-2.42 2.38" damping="0.05" armature="0.005"
+        <joint axis="0 1 0" range="-2.42 2.38" damping="0.2427" armature="0.005"
                frictionloss="0.005"/>
       </default>
       <default class="wrist">
-        <joint axis="0 1 0" range="-1.72 1.68" damping="0.05" armature="0.005"
+        <joint axis="0 1 0" range="-1.72 1.68" damping="0.2427" armature="0.005"
                frictionloss="0.005"/>
       </default>
       <default class="finger">
