@@ -34,15 +34,12 @@ import numpy as np
 
 from experiments import executor, options
 from experiments.io import atomic_path, write_json
+from experiments.methods import LABELS as LEARNER_LABELS
 
 PANELS = ("none", "fixed", "random")
 METHODS = ("em", "maxent", "irl_star", "irl_star_regret")
-LABELS = {
-    "em": "Hidden Data EM",
-    "maxent": "MaxEnt IRL",
-    "irl_star": "IRL*",
-    "irl_star_regret": "IRL* (regret)",
-}
+#: display names: the learners' own (experiments.methods), plus our IRL* variant
+LABELS = {m: LEARNER_LABELS[m] for m in METHODS[:3]} | {"irl_star_regret": "IRL* (regret)"}
 TITLES = {
     "none": "(a) no occlusion",
     "fixed": "(b) fixed occlusion (forest: goal column)",
