@@ -17,11 +17,11 @@ RELEASE_GENTLE  lower into the bin, open slowly, rise                           
 ==============  ===============================================================  ===========
 
 Servos (models/pincher/README.md, "Servos"): the physics holds each AX-12A's speed loop and
-motor line (``velocity`` actuators: ctrl clamped to 6.18 rad/s, drive to 1.5 N m; the joints'
-damping includes the back-EMF 1.5 N m / 6.18 rad/s); this module runs the servo firmware's
+motor line (ctrl = speed command clamped to 6.18 rad/s; a drive bounded by the stall torque
+1.5 N m that the constraint solver finds in the same step as limits and contacts; the joints'
+damping is the back-EMF 1.5 N m / 6.18 rad/s); this module runs the servo firmware's
 position loop every physics step: goal positions quantised to the goal register's 0.29 deg,
-``ctrl = (1 + damping / kv) goal velocity + servo_gain (goal - q)`` (the feed-forward pays
-the back-EMF at the goal speed). The gripper closes on
+``ctrl = goal velocity + servo_gain (goal - q)``. The gripper closes on
 the ball until its torque limit stalls it: the squeeze is the torque-limit register
 (:func:`squeeze`), lower for the gentle grasp.
 
@@ -260,10 +260,6 @@ class PincherSim:
         self._arm_act = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR,
                                                     f"{ROBOT}/{j}") for j in ik.JOINT_NAMES])
         self._arm_q = np.asarray(s.arm_qpos, dtype=int)
-        # velocity feed-forward through the motor line: a goal speed v needs drive
-        # kv (ctrl - v) = damping x v, so ctrl = v (1 + damping / kv) (README "Servos")
-        arm_dof = m.jnt_dofadr[m.actuator_trnid[self._arm_act, 0]]
-        self._arm_ff = 1.0 + m.dof_damping[arm_dof] / m.actuator_gainprm[self._arm_act, 0]
         self._tendon = int(m.actuator_trnid[self._grip, 0])
         self._grip_act = int(m.actuator_actadr[self._grip])
         self._ball_q = int(s.ball_qpos[0])
@@ -557,8 +553,8 @@ class PincherSim:
 
     def _step_goals(self, arm: np.ndarray, arm_v: np.ndarray, grip: np.ndarray,
                     grip_v: np.ndarray, settle: bool = False) -> None:
-        """The servo firmware, one physics step per row of goals: ``ctrl = (1 + damping / kv)
-        goal velocity + gain (goal - position)`` (the physics clamps it to the servo's speed).
+        """The servo firmware, one physics step per row of goals: ``ctrl = goal velocity +
+        gain (goal - position)`` (the physics clamps it to the servo's speed).
         Tracks the peak force, drops and clay dents. With ``settle`` it stops once the ball
         rests."""
         m, d, cfg = self.model, self.data, self.config
@@ -585,10 +581,18 @@ class PincherSim:
             arm_act = slice(int(arm_act[0]), int(arm_act[0]) + 4)
         if np.array_equal(arm_q, np.arange(arm_q[0], arm_q[0] + 4)):
             arm_q = slice(int(arm_q[0]), int(arm_q[0]) + 4)
-        arm_ff = arm_v * self._arm_ff + kq * arm  # ctrl = ff x goal velocity + gain (goal - q)
+        arm_ff = arm_v + kq * arm  # ctrl = goal velocity + gain (goal - q)
+        ctrl_arm, q_arm = dctrl[arm_act], qpos[arm_q]
+        if not (np.shares_memory(ctrl_arm, dctrl) and np.shares_memory(q_arm, qpos)):
+            ctrl_arm = None  # indexed, not sliced: copies, so index every step
+        grip_goal = grip.tolist()
         for i in range(len(arm)):
-            dctrl[arm_act] = arm_ff[i] - kq * qpos[arm_q]
-            dctrl[gi] = (grip[i] - act[ga]) * inv_dt  # target follows the goal, speed-capped
+            if ctrl_arm is None:
+                dctrl[arm_act] = arm_ff[i] - kq * qpos[arm_q]
+            else:  # in place, no temporaries
+                np.multiply(q_arm, -kq, out=ctrl_arm)
+                ctrl_arm += arm_ff[i]
+            dctrl[gi] = (grip_goal[i] - act[ga]) * inv_dt  # target follows the goal, capped
             mujoco.mj_step(m, d)
             f = sd[pa]
             if falling:

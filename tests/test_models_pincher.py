@@ -19,8 +19,8 @@ def test_pincher_model_settings():
     assert m.opt.enableflags & mujoco.mjtEnableBit.mjENBL_SLEEP
     assert m.nkey == 1 and mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home") == 0
     for name in ("pan", "shoulder", "elbow", "wrist"):
-        a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
-        np.testing.assert_allclose(m.actuator_forcerange[a], [-1.5, 1.5])  # AX-12A stall
+        t = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, f"{name}_drive")
+        assert m.tendon_frictionloss[t] == pytest.approx(1.5)  # AX-12A stall: the drive's bound
     pad = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "pad_left")
     np.testing.assert_allclose(m.geom_solref[pad], [0.004, 1])
     assert m.geom_condim[pad] == 4

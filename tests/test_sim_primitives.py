@@ -40,6 +40,25 @@ def noisy():
     return PincherSim(SimConfig())
 
 
+#: pad friction of the slippery-ball tests: 2 x 0.05 x 0.75 N = 0.075 N, about the clay
+#: ball's weight (7.5 g), so the gentle squeeze cannot lift it; at the pads' own 0.1 the
+#: servos carry it smoothly enough to hold (README "Servos")
+ICY_PADS = 0.05
+
+
+@pytest.fixture(scope="module")
+def icy():
+    """A nominal sim whose pads are slipperier than the model's (a ball of friction 0.01 then
+    meets ICY_PADS: MuJoCo takes the larger of the two)."""
+    import mujoco
+
+    sim = PincherSim(SimConfig(variability=Variability.none()))
+    pads = [mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_GEOM, f"phantomx_pincher/pad_{s}")
+            for s in ("left", "right")]
+    sim.model.geom_friction[pads, 0] = ICY_PADS
+    return sim
+
+
 def params(sim, t, friction=0.7):
     return BallParams(t, BALL_SPECS[t].mass, friction, sim.pick_xy.copy(), np.zeros(4), 1.0)
 
@@ -150,26 +169,32 @@ def test_hard_balls_never_damaged_and_mostly_held(noisy):
     assert held >= 15
 
 
-def test_gentle_grasp_slips_where_default_holds(nominal):
-    # at the pads' own friction (0.1) the gentle squeeze holds 2 * 0.1 * 0.75 N = 0.15 N, about
-    # twice the clay ball's weight: the carry's accelerations shake it out; 19 N does not
-    sim = nominal
+def test_gentle_grasp_slips_where_default_holds(icy):
+    # at ICY_PADS the gentle squeeze holds about the ball's weight and lets go in the lift;
+    # the default 19 N holds it through the carry
+    sim = icy
     slippery = params(sim, BallType.SOFT_RED, friction=0.01)
     carry(sim, slippery, gentle=False)
-    assert not sim.dropped
+    assert not sim.dropped and sim.in_bin() == BallPosition.BIN1
     res = carry(sim, slippery, gentle=True)
     assert sim.dropped and any(r.dropped for r in res)
-    # one outcome, from where it rests: it fell during the carry to bin 1, and may land in it
+    # one outcome, from where it rests: it fell back from the lift
     c = classify(sim.handling())
-    rest = sim.in_bin()
-    assert c.outcome == (Outcome.DROPPED if rest is None else
-                         Outcome.SORTED if rest == BallPosition.BIN1 else Outcome.MISPLACED)
-    assert "dropped during MOVE_BIN1" in c.reason
+    assert c.outcome == Outcome.DROPPED and sim.in_bin() is None
+    assert "dropped during GRAB_GENTLE" in c.reason
 
 
-def test_drop_is_detected_and_ends_the_ball(nominal):
+def test_gentle_grasp_holds_at_the_pads_own_friction(nominal):
+    # a ball of friction 0.01 meets the pads' 0.1: 2 x 0.1 x 0.75 N = 0.15 N, twice the clay
+    # ball's weight, holds it through the servos' carry
     sim = nominal
-    icy = params(sim, BallType.SOFT_RED, friction=0.01)  # the pads' 0.1 then rules
+    carry(sim, params(sim, BallType.SOFT_RED, friction=0.01), gentle=True)
+    assert not sim.dropped and sim.in_bin() == BallPosition.BIN1
+
+
+def test_drop_is_detected_and_ends_the_ball(icy):
+    sim = icy
+    icy = params(sim, BallType.SOFT_RED, friction=0.01)  # ICY_PADS then rules
     trace = Trace()
     sim.reset_ball(icy, trace=trace)
     out = None

@@ -1,5 +1,6 @@
-"""The AX-12A servo model: the physics caps joint speed and torque; goals are quantised; the
-squeeze is the torque-limit register."""
+"""The AX-12A servo model: the physics caps joint speed and torque (a speed loop whose drive,
+bounded by the stall torque, the constraint solver finds in the same step as limits and
+contacts); goals are quantised; the squeeze is the torque-limit register."""
 
 import mujoco
 import numpy as np
@@ -11,45 +12,80 @@ from sim.pincher_sim import POSITION_STEP, PincherSim, quantise, squeeze
 from sim.scene import build_scene
 
 NO_LOAD = 6.18  # rad/s, AX-12A at 12 V (ROBOTIS e-manual)
+STALL = 1.5  # N m, AX-12A at 12 V (ROBOTIS e-manual)
+ARM = ("pan", "shoulder", "elbow", "wrist")
+
+
+def _id(m, kind, name):
+    return mujoco.mj_name2id(m, kind, name)
 
 
 def _arm(m):
-    joints = m.actuator_trnid[:4, 0]
+    joints = np.array([_id(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in ARM])
     return m.jnt_dofadr[joints], m.jnt_qposadr[joints], m.jnt_range[joints]
+
+
+def _drives(m):
+    return np.array([_id(m, mujoco.mjtObj.mjOBJ_TENDON, f"{j}_drive") for j in ARM])
 
 
 def test_actuators_are_speed_and_torque_limited_servos():
     m = mujoco.MjModel.from_xml_path(str(PINCHER_XML))
     assert np.allclose(m.actuator_ctrlrange[:4], [-NO_LOAD, NO_LOAD])
-    assert np.allclose(m.actuator_forcerange[:4], [-1.5, 1.5])  # stall torque, N m
+    # each arm actuator turns its joint's speed setpoint; the drive between joint and setpoint
+    # is a friction-loss constraint bounded by the stall torque
+    dof, _, _ = _arm(m)
+    setpoint = m.actuator_trnid[:4, 0]
+    assert np.all(m.jnt_dofadr[setpoint] != dof)
+    t = _drives(m)
+    assert np.allclose(m.tendon_frictionloss[t], STALL)
+    # a pure velocity source: no body inertia of its own, armature >> drive x timestep
+    assert np.all(m.body_mass[m.jnt_bodyid[setpoint]] < 1e-6)
+    arm_sp = m.dof_armature[m.jnt_dofadr[setpoint]]
+    assert np.all(arm_sp > 100 * STALL * m.opt.timestep)
+    # it follows ctrl within about a step, no faster than the solver predicts it
+    assert np.allclose(m.actuator_gainprm[:4, 0] * m.opt.timestep, arm_sp)
     # gripper: opening speed = 2 jaws x 6.18 rad/s x 7.8 mm crank; squeeze = 20 % of stall
     assert np.allclose(m.actuator_ctrlrange[4], [-0.0964, 0.0964], atol=1e-4)
     assert np.isclose(m.actuator_forcerange[4, 1], squeeze(204), rtol=2e-3)
 
 
 def _random_speed_peak(timestep: float, limits: bool, seed: int = 0,
-                       seconds: float = 12.0) -> float:
+                       seconds: float = 12.0) -> tuple[float, float]:
     """Peak arm joint speed under seeded random speed commands (up to 3x the range, a new one
-    every 80 ms) with contacts off (an impact is not the servo's doing); zero warnings."""
+    every 80 ms) with contacts off (an impact is not the servo's doing); zero warnings.
+    Returns (peak away from the joint stops, peak within one stop time constant, solreflimit,
+    of a joint pressing on its stop)."""
     m = mujoco.MjModel.from_xml_path(str(PINCHER_XML))
     m.opt.timestep = timestep
     m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-    if not limits:  # a joint-limit stop is an impact too
+    if not limits:
         m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_LIMIT
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, 0)
     dof, _, _ = _arm(m)
+    joints = m.dof_jntid[dof]
+    window = int(round(m.jnt_solref[joints, 0].max() / timestep))
     rng = np.random.default_rng(seed)
     lo, hi = m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1]
     every = int(round(0.08 / timestep))
-    vmax = 0.0
+    free = near = 0.0
+    last_stop = -window - 1
     for i in range(int(round(seconds / timestep))):
         if i % every == 0:
             d.ctrl[:] = rng.uniform(3 * lo, 3 * hi)
         mujoco.mj_step(m, d)
-        vmax = max(vmax, float(np.abs(d.qvel[dof]).max()))
+        n = d.nefc
+        if np.any((d.efc_type[:n] == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT)
+                  & np.isin(d.efc_id[:n], joints)):
+            last_stop = i
+        v = float(np.abs(d.qvel[dof]).max())
+        if i - last_stop <= window:
+            near = max(near, v)
+        else:
+            free = max(free, v)
     assert np.all(d.warning.number == 0), d.warning.number
-    return vmax
+    return free, near
 
 
 def test_back_emf_is_the_motor_line():
@@ -57,13 +93,15 @@ def test_back_emf_is_the_motor_line():
     at the no-load speed."""
     m = mujoco.MjModel.from_xml_path(str(PINCHER_XML))
     dof, _, _ = _arm(m)
-    assert np.allclose(m.dof_damping[dof], 1.5 / NO_LOAD, atol=1e-4)
-    assert np.allclose(m.actuator_forcerange[:4, 1] / m.dof_damping[dof], NO_LOAD, rtol=1e-4)
+    assert np.allclose(m.dof_damping[dof], STALL / NO_LOAD, atol=1e-4)
+    assert np.allclose(m.tendon_frictionloss[_drives(m)] / m.dof_damping[dof], NO_LOAD,
+                       rtol=1e-4)
 
 
 def test_unloaded_joint_settles_on_the_motor_line():
-    """The pan joint (vertical axis, no gravity) under a full-speed command settles where the
-    loop's drive equals the damping: kv (6.18 - w) = D w (README "Servos")."""
+    """The pan joint (vertical axis, no gravity) under a full-speed command runs up to just
+    below the no-load speed: the drive reaches the stall torque where the back-EMF damping
+    takes all of it (README "Servos")."""
     m = mujoco.MjModel.from_xml_path(str(PINCHER_XML))
     m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_LIMIT
     d = mujoco.MjData(m)
@@ -74,31 +112,49 @@ def test_unloaded_joint_settles_on_the_motor_line():
     for _ in range(1000):
         d.ctrl[1:4] = 50.0 * (hold - d.qpos[qadr[1:]])  # the other joints hold their pose
         mujoco.mj_step(m, d)
-    kv, damping = m.actuator_gainprm[0, 0], m.dof_damping[dof[0]]
-    assert np.isclose(d.qvel[dof[0]], kv * NO_LOAD / (kv + damping), rtol=1e-3)
+    w = d.qvel[dof[0]]
+    print(f"unloaded pan at full command: {w:.4f} rad/s")
+    assert NO_LOAD * 0.98 < w < NO_LOAD
+    drive = d.efc_force[(d.efc_type == mujoco.mjtConstraint.mjCNSTR_FRICTION_TENDON)
+                        & (d.efc_id == _drives(m)[0])]
+    # steady: the drive pays the back-EMF and the gear's friction loss
+    brake = m.dof_damping[dof[0]] * w + m.dof_frictionloss[dof[0]]
+    assert drive.size == 1 and np.isclose(drive[0], brake, rtol=1e-4)
+    assert drive[0] < STALL
 
 
 def test_random_controls_never_beat_the_no_load_speed():
-    """The servo model caps speed: at 6.18 rad/s the joint damping (back-EMF) already brakes
-    with the stall torque, so only a larger external torque (the other links' inertia) pushes
-    a joint past it. With the speed loop resolved (0.5 ms step, about I/kv of the lightest
-    joint) and joint limits off (a limit stop is an impact) random commands stay within 1 %
-    of 6.18 rad/s (README "Servos")."""
-    vmax = _random_speed_peak(0.0005, limits=False)
-    print(f"max |qvel| {vmax:.4f} rad/s under random controls (0.5 ms step, seed 0)")
-    assert NO_LOAD * 0.95 < vmax <= NO_LOAD * 1.01
+    """The servo model caps speed at the model's 2 ms step, joint limits on: at 6.18 rad/s no
+    drive speeds a joint up (the back-EMF takes the whole stall torque), and the loop brakes
+    with up to twice the stall torque, solved in the same step as the other joints' drives
+    and stops (README "Servos")."""
+    free, near = _random_speed_peak(0.002, limits=True)
+    print(f"max |qvel| under random controls (2 ms step, seed 0): {free:.4f} rad/s away from "
+          f"the stops, {near:.4f} rad/s near them")
+    assert NO_LOAD * 0.95 < max(free, near) <= NO_LOAD * 1.01
 
 
 @pytest.mark.slow
 def test_random_controls_over_seeds():
-    """Seeds 0-11: within 1 % at 0.5 ms; at the model's 2 ms step, with joint limits on, a
-    torque-saturated step is explicit in ``implicitfast`` and the peak goes a few % over."""
-    fine = max(_random_speed_peak(0.0005, limits=False, seed=k) for k in range(12))
-    coarse = max(_random_speed_peak(0.002, limits=True, seed=k) for k in range(12))
-    print(f"max |qvel| over seeds 0-11: {fine:.4f} rad/s (0.5 ms, limits off), "
-          f"{coarse:.4f} rad/s (2 ms, limits on)")
-    assert fine <= NO_LOAD * 1.01
-    assert coarse <= NO_LOAD * 1.07
+    """At the model's 2 ms step: seeds 0-11 stay within 1 % of 6.18 rad/s with joint limits on
+    and with limits off; seeds 0-35, with limits on, everywhere but within one
+    stop time constant (20 ms) of a joint hitting its stop, where the impact, not the servo,
+    can kick a neighbouring joint past it (README "Servos": seeds 17 and 18, the same at a
+    0.5 ms step)."""
+    on = np.array([_random_speed_peak(0.002, limits=True, seed=k) for k in range(36)])
+    off = np.array([_random_speed_peak(0.002, limits=False, seed=k)[0] for k in range(12)])
+    print(f"max |qvel| at 2 ms: seeds 0-11, limits on {on[:12].max():.4f} rad/s, limits off "
+          f"{off.max():.4f}; seeds 0-35, limits on away from the stops {on[:, 0].max():.4f}, "
+          f"within 20 ms of a stop {on[:, 1].max():.4f} (seeds "
+          f"{np.flatnonzero(on[:, 1] > NO_LOAD * 1.01).tolist()} above 1 %)")
+    assert on[:12].max() <= NO_LOAD * 1.01
+    assert off.max() <= NO_LOAD * 1.01
+    assert on[:, 0].max() <= NO_LOAD * 1.01
+    # the kicks are the stops' impacts, not the step: a 4x finer step gives them too
+    kicked = np.flatnonzero(on[:, 1] > NO_LOAD * 1.01)
+    fine = [_random_speed_peak(0.0005, limits=True, seed=int(k))[1] for k in kicked]
+    print(f"the same seeds at 0.5 ms, within 20 ms of a stop: {np.round(fine, 4).tolist()}")
+    assert all(v > NO_LOAD * 1.01 for v in fine)
 
 
 def test_full_scene_random_controls_are_stable():

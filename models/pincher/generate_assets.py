@@ -203,6 +203,8 @@ def urdf_text(xml: Path | str = PINCHER_XML) -> str:
         out.append(f'  <material name="{name(obj.mjOBJ_MATERIAL, i)}">'
                    f'<color rgba="{" ".join(f"{v:.4g}" for v in m.mat_rgba[i])}"/></material>')
     for b in range(1, m.nbody):
+        if name(obj.mjOBJ_BODY, b).endswith("_setpoint"):
+            continue  # the servos' speed setpoints are DOFs of the drive, not links
         r = _mat(m.body_iquat[b])
         inertia = r @ np.diag(m.body_inertia[b]) @ r.T
         i6 = [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2],

@@ -19,15 +19,32 @@
            N m s/rad (back-EMF and the gear's viscous loss together: the no-load speed is
            measured with both): at full duty the torque falls from stall to 0 at no-load -->
       <joint damping="0.2427" armature="0.005" frictionloss="0.005"/>
-      <!-- AX-12A servo (README "Servos"): the motor's speed loop in the physics: ctrl = joint
-           velocity (rad/s), clamped by ctrlrange to the no-load speed 6.18 rad/s; drive
-           kv (ctrl - qdot) within the stall torque 1.5 N m (12 V), i.e. duty u in [-1, 1];
-           with the joints' back-EMF damping the joint torque is 1.5 (u - qdot / 6.18), the DC
-           motor line. At 6.18 rad/s the joint damping already brakes with the stall torque,
-           so no external torque below 1.5 N m pushes a joint past it. The servo's position loop
-           (goal register, 0.29 deg steps) is the firmware, run by sim/pincher_sim.py; the
-           physics, not the primitives, enforces the speed limit. -->
-      <velocity kv="10" ctrlrange="-6.18 6.18" forcerange="-1.5 1.5"/>
+      <!-- AX-12A servo (README "Servos"): the motor's speed loop, solved by the physics. Each arm
+           joint has a speed setpoint, a DOF of its own (class speed_setpoint) that a stiff
+           velocity actuator turns at ctrl (rad/s, clamped by ctrlrange to the no-load speed
+           6.18 rad/s). The drive is the tendon "<joint>_drive" between joint and setpoint: a
+           friction-loss constraint whose force is bounded by the stall torque 1.5 N m (12 V),
+           i.e. duty u in [-1, 1], and otherwise makes the joint turn at the setpoint speed.
+           MuJoCo's constraint solver finds it together with joint limits and contacts in the
+           same step, so a saturated drive is never integrated past where the loop would brake.
+           With the joints' back-EMF damping the joint torque is 1.5 (u - qdot / 6.18), the DC
+           motor line: at 6.18 rad/s no drive can speed a joint up, and the loop brakes with up
+           to 2 x 1.5 N m. The servo's position loop (goal register, 0.29 deg steps) is the
+           firmware, run by sim/pincher_sim.py. -->
+      <default class="speed_setpoint">
+        <!-- a velocity source, not a part of the arm: armature 10 kg m^2, so the drive's
+             1.5 N m moves it by < 1.5 x 0.002 / (10 + 0.002 x 5000) = 1.5e-4 rad/s per step;
+             kv = armature / timestep = 5000 N m s: it follows ctrl with a time constant of
+             one step (a larger kv makes the constraint solver, which sees the setpoint's
+             velocity actuator explicitly, overshoot it); no mass, so it adds no inertia -->
+        <joint type="hinge" axis="0 0 1" damping="0" armature="10" frictionloss="0"/>
+        <velocity kv="5000" ctrlrange="-6.18 6.18"/>
+      </default>
+      <default class="drive">
+        <!-- |drive| <= stall torque 1.5 N m; solreffriction 0.004 = 2 x timestep, the stiffest
+             time constant MuJoCo allows at the 2 ms step -->
+        <tendon frictionloss="1.5" solreffriction="0.004 1"/>
+      </default>
       <!-- one class per joint: axis, range (turtlebot_arm URDF), damping, armature, frictionloss -->
       <default class="pan">
         <joint axis="0 0 1" range="-2.617 2.617" damping="0.2427" armature="0.005"
@@ -167,6 +184,25 @@
             </body>
           </body>
         </body>
+        <!-- the four speed setpoints (class speed_setpoint, README "Servos"): massless DOFs of
+             the drives, in the arm's kinematic tree (so they sleep and wake with it) but
+             coupled to the joints only through the drive tendons; not in the URDF -->
+        <body name="pan_setpoint">
+          <inertial pos="0 0 0" mass="1e-9" diaginertia="1e-12 1e-12 1e-12"/>
+          <joint name="pan_setpoint" class="speed_setpoint"/>
+        </body>
+        <body name="shoulder_setpoint">
+          <inertial pos="0 0 0" mass="1e-9" diaginertia="1e-12 1e-12 1e-12"/>
+          <joint name="shoulder_setpoint" class="speed_setpoint"/>
+        </body>
+        <body name="elbow_setpoint">
+          <inertial pos="0 0 0" mass="1e-9" diaginertia="1e-12 1e-12 1e-12"/>
+          <joint name="elbow_setpoint" class="speed_setpoint"/>
+        </body>
+        <body name="wrist_setpoint">
+          <inertial pos="0 0 0" mass="1e-9" diaginertia="1e-12 1e-12 1e-12"/>
+          <joint name="wrist_setpoint" class="speed_setpoint"/>
+        </body>
       </body>
     </body>
   </worldbody>
@@ -183,6 +219,24 @@
   </contact>
 
   <tendon>
+    <!-- each arm servo's drive: joint - setpoint, force bounded by the stall torque (class
+         drive); +force on the joint, -force on its setpoint -->
+    <fixed name="pan_drive" class="drive">
+      <joint joint="pan" coef="1"/>
+      <joint joint="pan_setpoint" coef="-1"/>
+    </fixed>
+    <fixed name="shoulder_drive" class="drive">
+      <joint joint="shoulder" coef="1"/>
+      <joint joint="shoulder_setpoint" coef="-1"/>
+    </fixed>
+    <fixed name="elbow_drive" class="drive">
+      <joint joint="elbow" coef="1"/>
+      <joint joint="elbow_setpoint" coef="-1"/>
+    </fixed>
+    <fixed name="wrist_drive" class="drive">
+      <joint joint="wrist" coef="1"/>
+      <joint joint="wrist_setpoint" coef="-1"/>
+    </fixed>
     <!-- gripper opening (m) = sum of the two half-openings; the tendon force is the squeeze
          of each finger (N) -->
     <fixed name="opening">
@@ -196,10 +250,10 @@
   </equality>
 
   <actuator>
-    <velocity class="pincher" name="pan" joint="pan"/>
-    <velocity class="pincher" name="shoulder" joint="shoulder"/>
-    <velocity class="pincher" name="elbow" joint="elbow"/>
-    <velocity class="pincher" name="wrist" joint="wrist"/>
+    <velocity class="speed_setpoint" name="pan" joint="pan_setpoint"/>
+    <velocity class="speed_setpoint" name="shoulder" joint="shoulder_setpoint"/>
+    <velocity class="speed_setpoint" name="elbow" joint="elbow_setpoint"/>
+    <velocity class="speed_setpoint" name="wrist" joint="wrist_setpoint"/>
     <!-- gripper AX-12A driving both jaws through a slider-crank (crank 7.8 mm): ctrl = opening
          velocity (m/s), clamped to 2 x 6.18 rad/s x 7.8 mm = 0.0964 m/s and integrated into
          the opening target (act, clamped to 2-31 mm); force = kp (target - opening) - kv
@@ -213,7 +267,8 @@
 
   <keyframe>
     <!-- home: tool 6 cm above the table pick spot, gripper open -->
-    <key name="home" qpos="-0.5236 0.9474 0.6553 1.5389 0.0155 0.0155"
+    <key name="home" qpos="-0.5236 0.9474 0.6553 1.5389 0.0155 0.0155
+                          -0.5236 0.9474 0.6553 1.5389"
          ctrl="0 0 0 0 0" act="0.031"/>
   </keyframe>
 </mujoco>
