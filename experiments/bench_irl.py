@@ -3,15 +3,19 @@
 ``emirl bench irl`` prints, in one run:
 
 * one soft backward plus one forward (occupancy) pass, ``H = 100``, on square gridworlds
-  with 4 actions: ours (compiled kernels over sparse transitions), our numpy recursion on
-  the same sparse matrix, and the textbook dense implementation (``[S, A]`` layout, dense
-  einsum) where its ``[S, A, S]`` array fits in memory; and a roofline of ours (bytes per
-  step at the bandwidth measured in the run, gathers and exps at the kernels' throughput);
+  with 4 actions: ours (compiled kernels over sparse transitions, the policy stored between
+  the passes, or rebuilt in the forward pass from the stored values), our numpy recursion
+  on the same sparse matrix, and the textbook dense implementation (``[S, A]`` layout, dense
+  einsum) where its ``[S, A, S]`` array fits in memory; and a profile of ours (bytes and
+  work per pass, against the bandwidth and the kernels' loop throughput measured in the
+  run);
+* the model expectation of 10 restarts, one at a time (ELL) against the batched CSR kernels;
 * one E-step (:func:`irl.posterior`) over 50 trajectories with every other step hidden:
   ours beside the textbook scaled forward-backward over the whole chain (numpy, sparse);
 * one Hidden Data EM call on the sorting domain with 20 000 demonstrated balls (100 000
   steps, grasp hidden, 10 restarts), in a subprocess: wall time and peak RSS;
-* one EM call on the UAV grid (random 3x3 windows, N = 25, 10 restarts);
+* one EM call on the UAV grid (random 3x3 windows, N = 25, 10 restarts), with Newton
+  M-steps (the default) and with L-BFGS-B alone;
 * the kernels' compilation on a first call (empty numba cache) against a cached start.
 """
 
@@ -27,13 +31,14 @@ import numpy as np
 import scipy.sparse as sp
 
 from experiments import options
-from irl import MDP, Trajectory, posterior
+from irl import MDP, Trajectory, _kernels, posterior
 from irl.planning import (
     forward_occupancy,
     forward_occupancy_numpy,
     rewards,
     soft_backward_numpy,
     soft_backward_probs,
+    soft_solution,
 )
 from irl.trajectory import as_observations
 
@@ -84,22 +89,42 @@ def textbook_pass(T_dense: np.ndarray, F: np.ndarray, w, p0, H: int) -> np.ndarr
 
 
 def best_time(fn, repeat: int = 5, budget: float = 10.0) -> float:
-    """Best wall time of ``fn()`` over up to ``repeat`` runs (fewer if slow)."""
+    """Best CPU time of ``fn()`` over up to ``repeat`` runs (fewer if slow): CPU time of this
+    process, so that other jobs sharing the machine do not count (its own threads do)."""
     times = []
     start = time.perf_counter()
     for _ in range(repeat):
-        t = time.perf_counter()
+        t = time.process_time()
         fn()
-        times.append(time.perf_counter() - t)
+        times.append(time.process_time() - t)
         if time.perf_counter() - start > budget:
             break
     return min(times)
 
 
+@_kernels._compiled()  # cached on disk where a cache directory is writable
+def _rows_loop(idx, dat, n, x, base, out, reps):  # pragma: no cover - compiled
+    for _ in range(reps):
+        _kernels._ell_rows(idx, dat, 0, n, x, base, out)
+
+
+@_kernels._compiled()
+def _softmax_loop(q, A, k, pi, V, m, lt, reps):  # pragma: no cover - compiled
+    for _ in range(reps):
+        _kernels.softmax_block(q, A, k, k, pi, k, 0, V, 0, pi, m, lt, False)
+
+
 def one_pass(mdp: MDP, w) -> None:
-    """Ours: soft backward + forward occupancy (the compiled kernels on sparse transitions)."""
+    """Ours: soft backward + forward occupancy (the compiled kernels on sparse transitions),
+    the ``[H, A, S]`` policy stored between the two."""
     pi, _ = soft_backward_probs(mdp, rewards(mdp, w))
     forward_occupancy(mdp, pi, mdp.initial)
+
+
+def rebuilt_pass(mdp: MDP, w) -> None:
+    """Ours with only ``V [H+1, S]`` stored: the forward pass rebuilds each step's policy
+    (what :func:`irl.planning.soft_solution` runs when the policy exceeds its memory budget)."""
+    soft_solution(mdp, w, mdp.initial, memory_budget=1)
 
 
 def numpy_pass(mdp: MDP, w) -> None:
@@ -157,49 +182,80 @@ def half_hidden(mdp: MDP, n: int, seed: int = 0) -> list[Trajectory]:
     return out
 
 
-def roofline(mdp: MDP, w, measured: float) -> str:
-    """What one pass (:func:`one_pass`) must cost on this machine: its bytes at the streaming
-    bandwidth measured here (numpy ``a + b``, arrays the size of one step's data), and its
-    gathered multiply-adds and exps at the throughput the kernels reach on cache-resident
-    data, against ``measured`` (s)."""
-    from irl import _kernels
+def _stream_bandwidth(n_bytes: int) -> float:
+    """Bytes per second of the faster of numpy's ``a + b`` (two reads, one write) and
+    ``a.sum()`` (one read) over arrays of ``n_bytes`` in all."""
+    rng = np.random.default_rng(0)
+    n = max(n_bytes // 24, 1 << 12)
+    a, b, c = rng.random(n), rng.random(n), np.empty(n)
+    add = 3 * 8 * n / best_time(lambda: np.add(a, b, out=c), 20)
+    m = max(n_bytes // 8, 1 << 12)
+    x = rng.random(m)
+    return max(add, 8 * m / best_time(x.sum, 20))
+
+
+def roofline(mdp: MDP, measured: float) -> tuple[str, str]:
+    """What one pass (:func:`one_pass`) must cost on this machine, and what it moves and
+    computes: its bytes at the streaming bandwidth measured here (arrays of one step's
+    size), and its gathered multiply-adds and softmax entries at the throughput of the
+    kernels' own loops on cache-resident data; against ``measured`` (s)."""
     from irl.planning import ell_arrays
 
     ell = ell_arrays(mdp)
     if ell is None:
-        return "  (transitions not in ELL form: no roofline)"
+        return "  (transitions not in ELL form: no roofline)", ""
     H, A, S = mdp.horizon, mdp.n_actions, mdp.n_states
-    (idx, dat, W), (idx_t, dat_t, W_t), _ = ell
-    # bytes per step: the matrix sweep (int32 + float64 per slot) of each pass, the policy
-    # written then read, and the [A*S] work arrays (q; x, occupancy) read and written
-    slots = W * A * S + W_t * S  # gathered multiply-adds per step, both passes
-    step = 12 * slots + 8 * A * S * (2 + 2 + 4)
-    n = max(step // 24, 1 << 12)
+    (idx, dat), (idx_t, dat_t), _ = ell
+    slots = idx.size + idx_t.size  # gathered multiply-adds per step, both passes
+    # bytes per step: both tables (uint32 + float64 per slot); the policy written, then read;
+    # the forward's [A*S] work arrays (x written, occupancy read and written)
+    step = 12 * slots + 8 * A * S * (2 + 3)
+    bandwidth = _stream_bandwidth(step)
+    # the loops: one block of rows of each table, and one softmax block, in cache
     rng = np.random.default_rng(0)
-    a, b, c = rng.random(n), rng.random(n), np.empty(n)
-    bandwidth = 3 * 8 * n / best_time(lambda: np.add(a, b, out=c), 20)
-    # compute: the gather throughput and the softmax (exp, log) throughput on a cached slice
-    m = min(A * S, 4096)
-    x, out = rng.random(S), np.empty(m)
-    isl = np.ascontiguousarray(idx.reshape(W, -1)[:, :m].ravel())
-    dsl = np.ascontiguousarray(dat.reshape(W, -1)[:, :m].ravel())
-    base = np.zeros(m)
-    reps = 200
-    gather = best_time(lambda: [_kernels.ell_product(isl, dsl, W, x, base, out)
-                                for _ in range(reps)], 5) / (reps * W * m)  # fmt: skip
-    q = -5 * rng.random(m)
-    k = m // A
-    pi, V, s1, s2 = np.empty(m), np.empty(k), np.empty(k), np.empty(k)
-    soft = best_time(lambda: [_kernels.softmax_step(q, A, k, pi, V, pi, s1, s2, False)
-                              for _ in range(reps)], 5) / (reps * m)  # fmt: skip
+    reps = 100
+    x, xt = rng.random(S), rng.random(A * S)
+    n, nt = min(A * S, 2048), min(S, 512)
+    base, out = np.zeros(n), np.empty(n)
+    _rows_loop(idx, dat, n, x, base, out, 1)
+    g = best_time(lambda: _rows_loop(idx, dat, n, x, base, out, reps), 30)
+    gt = best_time(lambda: _rows_loop(idx_t, dat_t, nt, xt, base, out, reps), 30)
+    gather = (g + gt) / (reps * (n * idx.shape[1] + nt * idx_t.shape[1]))
+    k = min(S, _kernels.BLOCK)
+    q = -5 * rng.random(A * k)
+    pi, V, s1, s2 = np.empty(A * k), np.empty(k), np.empty(k), np.empty(k)
+    _softmax_loop(q, A, k, pi, V, s1, s2, 1)
+    soft = best_time(lambda: _softmax_loop(q, A, k, pi, V, s1, s2, reps), 30) / (reps * A * k)
+    # the first touch of a fresh [H, A*S] policy (page faults), beyond writing it again
+    fresh = best_time(lambda: np.empty((H, A * S)).fill(0.0), 3)
+    buf = np.empty((H, A * S))
+    fresh -= best_time(lambda b=buf: b.fill(0.0), 3)
+    del buf
     t_mem = H * step / bandwidth
     t_cpu = H * (slots * gather + A * S * soft)
-    return (
-        f"  per step {step / 2**20:.1f} MiB at {bandwidth / 1e9:.1f} GB/s -> {t_mem * 1e3:.1f} ms;"
-        f" {slots} gathered mult-adds at {gather * 1e9:.2f} ns and {A * S} "
-        f"softmax entries at {soft * 1e9:.2f} ns -> {t_cpu * 1e3:.1f} ms; bound "
-        f"{max(t_mem, t_cpu) * 1e3:.1f} ms, measured {measured * 1e3:.1f} ms"
+    bound, none = max(t_mem, t_cpu), t_mem + t_cpu + max(fresh, 0)
+    work = (
+        f"per step {step / 2**20:.2f} MiB, {slots} gathered mult-adds, {A * S} softmax entries;"
+        f" per pass {H * step / 1e9:.2f} GB, {2 * H * slots / 1e9:.3f} GFLOP of mult-adds, "
+        f"{H * A * S / 1e6:.2f} M exps"
     )
+    bounds = (
+        f"{bandwidth / 1e9:.1f} GB/s -> {t_mem * 1e3:.1f} ms; {gather * 1e9:.2f} ns per "
+        f"mult-add, {soft * 1e9:.2f} ns per softmax entry -> {t_cpu * 1e3:.1f} ms; fresh "
+        f"policy's page faults {max(fresh, 0) * 1e3:.1f} ms; bound {bound * 1e3:.1f} ms "
+        f"(all overlapped) to {none * 1e3:.1f} ms (none), measured {measured * 1e3:.1f} ms"
+    )
+    return work, bounds
+
+
+def batch_pass(mdp: MDP, W, q0, csr: bool) -> None:
+    """The model expectation of a batch of restarts: restart by restart in the ELL kernels
+    (:func:`irl.planning.soft_solution`) or all at once in the batched CSR kernels."""
+    if not csr:
+        soft_solution(mdp, W, q0)
+        return
+    pi, _ = soft_backward_probs(mdp, rewards(mdp, W))
+    forward_occupancy(mdp, pi, q0)
 
 
 def add_arguments(parser) -> None:
@@ -264,15 +320,18 @@ def run(args) -> int:
     if args.sorting_balls:  # first, while this process is small (the child starts as its copy)
         sorting = _child(_SORTING_EM.format(balls=args.sorting_balls))
     fmt = lambda t: f"{t * 1e3:10.2f}" if t is not None else f"{'-':>10}"  # noqa: E731
-    print(f"one soft backward + forward pass, 4 actions, H = {args.horizon}, K = 8 (best of 5)")
-    print(f"textbook: dense [S, A, S] einsum, only up to {DENSE_LIMIT} states (10^4 needs 3.2 GB)")
-    head = f"{'states':>8} {'ours ms':>10} {'numpy ms':>10} {'textbook ms':>12}"
+    print(f"one soft backward + forward pass, 4 actions, H = {args.horizon}, K = 8 (best CPU time)")
+    print("ours: the policy stored between the passes; rebuilt: only V stored, the forward")
+    print(f"pass rebuilds the policy; textbook: dense [S, A, S] einsum, up to {DENSE_LIMIT} states")
+    head = f"{'states':>8} {'ours ms':>10} {'rebuilt ms':>10} {'numpy ms':>10} {'textbook ms':>12}"
     print(f"{head} {'textbook/ours':>14}")
     lines = []
     for n in args.sizes:
         mdp = gridworld(n, args.horizon)
         one_pass(mdp, w)  # compile (or load the cache) outside the timing
-        t_ours = best_time(lambda m=mdp: one_pass(m, w))
+        rebuilt_pass(mdp, w)
+        t_ours = best_time(lambda m=mdp: one_pass(m, w), 20)
+        t_rebuilt = best_time(lambda m=mdp: rebuilt_pass(m, w), 20)
         t_np = best_time(lambda m=mdp: numpy_pass(m, w))
         t_ref = None
         if n <= DENSE_LIMIT:
@@ -282,10 +341,29 @@ def run(args) -> int:
                 lambda m=dense, T=T: textbook_pass(T, m.features, w, m.initial, m.horizon)
             )
         ratio = f"{t_ref / t_ours:13.1f}x" if t_ref else f"{'-':>14}"
-        print(f"{mdp.n_states:>8} {fmt(t_ours)} {fmt(t_np)} {fmt(t_ref):>12} {ratio}")
-        lines.append(f"{mdp.n_states:>8}:" + roofline(mdp, w, t_ours)[1:])
-    print("\nroofline of ours (the larger of memory and compute time bounds a pass):")
+        times = f"{fmt(t_ours)} {fmt(t_rebuilt)} {fmt(t_np)} {fmt(t_ref):>12}"
+        print(f"{mdp.n_states:>8} {times} {ratio}")
+        work, bounds = roofline(mdp, t_ours)
+        lines.append(f"{mdp.n_states:>8}: {work}\n{'':>10}{bounds}")
+    print("\nprofile of ours: bytes and work per pass, and the time they need at the bandwidth")
+    print("and the loop throughput measured now: the larger of memory and compute time if they")
+    print("overlap fully, their sum (with the page faults) if not")
     print("\n".join(lines))
+
+    B = 10
+    print(f"\nmodel expectation of {B} restarts (H = {args.horizon}): one at a time in the ELL")
+    print("kernels (what irl.planning.soft_solution runs) against the batched CSR kernels")
+    print(f"{'states':>8} {'one by one ms':>14} {'batched ms':>11} {'batched/one':>12}")
+    rng = np.random.default_rng(1)
+    for n in [s for s in args.sizes if s <= ESTEP_LIMIT]:
+        mdp = gridworld(n, args.horizon)
+        W = rng.normal(size=(B, 8))
+        q0 = np.repeat(mdp.initial[:, None], B, axis=1)
+        batch_pass(mdp, W, q0, False)
+        batch_pass(mdp, W, q0, True)
+        t1 = best_time(lambda m=mdp, W=W, q0=q0: batch_pass(m, W, q0, False), 5)
+        tb = best_time(lambda m=mdp, W=W, q0=q0: batch_pass(m, W, q0, True), 5)
+        print(f"{mdp.n_states:>8} {t1 * 1e3:14.2f} {tb * 1e3:11.2f} {tb / t1:11.1f}x")
 
     H = args.estep_horizon
     print(
@@ -308,13 +386,22 @@ def run(args) -> int:
             f"whole process {peak_kb / 1024:.0f} MB"
         )
 
-    from irl import hidden_data_em
+    from irl import hidden_data_em, maxent
     from irl.domains import uav
 
     mdp = uav.make_mdp()
     trajs = uav.demonstrations(25, "random", seed=0)[0]
-    t = best_time(lambda: hidden_data_em(mdp, trajs, restarts=10, seed=0))
-    print(f"\nUAV EM call, random 3x3 windows, N = 25, 10 restarts: {t * 1e3:.1f} ms")
+    t = best_time(lambda: hidden_data_em(mdp, trajs, restarts=10, seed=0), 20)
+    newton_features = maxent.NEWTON_MAX_FEATURES
+    maxent.NEWTON_MAX_FEATURES = 0  # every M-step by L-BFGS-B alone
+    try:
+        t_lbfgs = best_time(lambda: hidden_data_em(mdp, trajs, restarts=10, seed=0), 20)
+    finally:
+        maxent.NEWTON_MAX_FEATURES = newton_features
+    print(
+        f"\nUAV EM call, random 3x3 windows, N = 25, 10 restarts: {t * 1e3:.1f} ms (Newton "
+        f"M-steps); {t_lbfgs * 1e3:.1f} ms with L-BFGS-B M-steps ({t_lbfgs / t:.1f}x)"
+    )
 
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)

@@ -18,10 +18,14 @@ their index, so the figure is the same bit for bit for any ``--workers``.
 A paired Student's t-test of EM against MaxEnt at every count of panel (b) is printed
 and stored in the JSON, with every run's ILE and learned weights.
 
-Methods, as called here: ``hidden_data_em(restarts=10, select="likelihood", l2=--l2)``,
-``maxent_irl(visible=<not forest>, l2=--l2)`` (started at 0, or on the simplex in the
-authors' setting; the goal and penalty weights, whose features fire only in the forest, keep
-their start), ``irl_star(objective="authors")`` and ``irl_star(objective="regret")``.
+Methods, as called here: ``hidden_data_em(restarts=10, select="likelihood", l2=--l2,
+discount=...)`` with EM's model of the expert from ``--em-model`` (by default the setting's:
+the stationary soft policy of the discounted MDP in the authors' setting, :mod:`irl.stationary`;
+the finite-horizon one in ours), ``maxent_irl(visible=<not forest>, l2=--l2)`` (started at 0,
+or on the simplex in the authors' setting; the goal and penalty weights, whose features fire
+only in the forest, keep their start; in panel (a), where nothing is hidden, it uses EM's
+model and start, so that EM is MaxEnt there), ``irl_star(objective="authors")`` and
+``irl_star(objective="regret")``.
 """
 
 from __future__ import annotations
@@ -49,12 +53,17 @@ APPLICABLE = {"none": METHODS, "fixed": METHODS, "random": ("em",)}
 DEFAULT_COUNTS = (1, 2, 5, 10, 20, 30, 40, 50)
 DEFAULT_RUNS = 30
 SETTINGS = ("authors", "ours")
+EM_MODELS = ("setting", "finite")
 SETTING_TITLES = {"authors": "the authors' setting and ILE", "ours": "our setting and ILE"}
 DEFAULT_SETTING = "authors"
-#: Ridge of the MaxEnt dual (MaxEnt IRL and every EM M-step), per setting: the median of the
-#: ridges ``--l2 cv`` picks for EM, ``emirl uav --runs 20 --l2 cv --methods em --counts
-#: 2,5,10,50 --panels fixed,random`` (its last line; README.md, "Figure 3").
-DEFAULT_L2 = {"authors": 0.001, "ours": 0.001}
+#: Ridge of MaxEnt IRL and of EM, per setting: the (lower) median of the ridges ``--l2 cv``
+#: picks for EM with the setting's model (30 fits per point are too slow for a default), over
+#: panels (b) and (c) and N = 2, 5, 10, 50. Authors' setting (stationary model): ``emirl uav
+#: --runs 10 --l2 cv --methods em --counts 2,5,10,50 --panels fixed,random``. Ours
+#: (finite-horizon model): the finite-horizon EM's median on the same grid, ``emirl uav --runs
+#: 20 --l2 cv --em-model finite --methods em --counts 2,5,10,50 --panels fixed,random``
+#: (README.md, "Figure 3", shows both outputs).
+DEFAULT_L2 = {"authors": 0.0, "ours": 0.001}
 #: The authors' public code, re-run with the goal column hidden, exact E-step, 40 runs
 #: (their setting and ILE): mean ILE at N = 2, 5, 10, 50 trajectories.
 AUTHORS_CODE = {
@@ -101,7 +110,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=_l2_option,
         default=None,
         help="ridge on the MaxEnt and EM M-step duals, a number >= 0 or 'cv' (5-fold held-out "
-        f"likelihood); default {DEFAULT_L2['authors']} (see README)",
+        f"likelihood); default {DEFAULT_L2['authors']} in the authors' setting, "
+        f"{DEFAULT_L2['ours']} in ours (see README)",
+    )
+    parser.add_argument(
+        "--em-model",
+        choices=EM_MODELS,
+        default="setting",
+        help="EM's model of the expert: the setting's (default; stationary and discounted in "
+        "the authors' setting) or the finite-horizon soft policy",
     )
     parser.add_argument(
         "--select",
@@ -130,6 +147,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+def em_model_discount(st, em_model: str) -> float | None:
+    """The discount of EM's model of the expert: the setting's own expert model
+    (``"setting"``: stationary discounted in the authors' setting, finite-horizon in ours)
+    or the finite-horizon model (``"finite"``)."""
+    if em_model not in EM_MODELS:
+        raise ValueError(f"em_model must be one of {EM_MODELS}, got {em_model!r}")
+    return st.discount if em_model == "setting" else None
+
+
 def _l2_option(text: str):
     if text.strip() == "cv":
         return "cv"
@@ -148,6 +174,7 @@ def run_one(
     select: str = "likelihood",
     setting: str = DEFAULT_SETTING,
     methods: tuple[str, ...] = METHODS,
+    em_model: str = "setting",
 ) -> dict[str, dict]:
     """Run ``index``: ``{"ile": {panel: {m: [C]}}, "weights": {panel: {m: [C, K]}},
     "l2": {panel: {m: [C]}}}`` for every applicable method and count."""
@@ -157,6 +184,7 @@ def run_one(
     st = uav.get_setting(setting)
     mdp = uav.make_mdp(setting=setting)
     discount = uav.DISCOUNT if st.discount is None else st.discount
+    em_discount = em_model_discount(st, em_model)
     paths_ss, occl_ss, algo_ss = np.random.SeedSequence([seed, index]).spawn(3)
     pi = uav.expert_policy(mdp, expert, setting=setting)
     n_max = max(counts)
@@ -181,12 +209,16 @@ def run_one(
             s = int(algo_seeds[p * len(counts) + c])
             lam = l2 if l2 != "cv" or n >= 2 else 0.0  # cv needs two trajectories
             res = hidden_data_em(mdp, sub, restarts=restarts, seed=s, l2=lam, select=select,
-                                 cv_seed=s)
+                                 cv_seed=s, discount=em_discount)
             weights["em"][c], ridge["em"][c] = res.weights, res.l2
             if "maxent" in run_methods:
                 init = (np.random.default_rng(s).dirichlet(np.ones(mdp.n_features))
                         if st.maxent_init == "simplex" else None)
-                res = maxent_irl(mdp, sub, visible=visible, l2=lam, init=init, cv_seed=s)
+                if panel == "none" and em_discount is not None:  # EM's model and start (0):
+                    # with nothing hidden EM is this call
+                    res = maxent_irl(mdp, sub, l2=lam, cv_seed=s, discount=em_discount)
+                else:  # the authors' baseline: the finite dual, features masked to the visible
+                    res = maxent_irl(mdp, sub, visible=visible, l2=lam, init=init, cv_seed=s)
                 weights["maxent"][c], ridge["maxent"][c] = res.weights, res.l2
             if "irl_star" in run_methods:
                 weights["irl_star"][c] = irl_star(mdp, sub, seed=s, discount=discount).weights
@@ -219,6 +251,7 @@ def collect(
     details: bool = False,
     methods: tuple[str, ...] = METHODS,
     executor: str = "processes",
+    em_model: str = "setting",
 ):
     """ILE arrays ``{panel: {method: [runs, C]}}`` over all runs (ordered by run index).
 
@@ -229,7 +262,7 @@ def collect(
 
     jobs = [
         (i, seed, tuple(counts), tuple(panels), restarts, expert, l2, select, setting,
-         tuple(methods))
+         tuple(methods), em_model)
         for i in range(runs)
     ]
     results = map_jobs(_run_star, jobs, executor, workers, progress=progress, desc="uav runs")
@@ -488,6 +521,7 @@ def run(args) -> int:
         setting=setting,
         details=True,
         methods=tuple(args.methods),
+        em_model=getattr(args, "em_model", "setting"),
     )
     elapsed = time.perf_counter() - t0
     st = uav.get_setting(setting)
@@ -506,6 +540,8 @@ def run(args) -> int:
         expert=args.expert,
         l2=l2,
         select=args.select,
+        em_model={"name": getattr(args, "em_model", "setting"),
+                  "discount": em_model_discount(st, getattr(args, "em_model", "setting"))},
         wall_s=round(elapsed, 1),
         workers=args.workers,
         **({"authors_code": AUTHORS_CODE} if setting == "authors" else {}),

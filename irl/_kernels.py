@@ -1,8 +1,10 @@
 """Compiled (numba) recursions over sparse transitions: the soft planning pass and the E-step.
 
 numpy pays ~10 us per call, and a pass over a small MDP is hundreds of calls; these kernels fuse
-each time step into one loop over the non-zero transitions (CSR, rows ``a*S + s``), with the
-batch of restarts ``B`` innermost. They are compiled on first use and cached on disk
+each time step into loops over the non-zero transitions. One reward vector: padded rows (ELL,
+``uint32`` indices, so no wrap-around test), a block of states gathered and then its
+log-sum-exp taken while in L1. A batch of restarts: CSR (rows
+``a*S + s``) with the batch ``B`` innermost. They are compiled on first use and cached on disk
 (``cache=True``; numba falls back to compiling in memory when its cache directory is not
 writable, and ``NUMBA_CACHE_DIR`` moves it).
 """
@@ -50,7 +52,7 @@ def _exp_poly(x):  # pragma: no cover - compiled
     r = r - n * 1.9082149292705877e-10
     p = 1.0 + r * (1.0 + r * (0.5 + r * (1.0 / 6 + r * (1.0 / 24 + r * (1.0 / 120 + r * (
         1.0 / 720 + r * (1.0 / 5040 + r * (1.0 / 40320 + r * (1.0 / 362880 + r * (
-            1.0 / 3628800 + r * (1.0 / 39916800 + r * (1.0 / 479001600 + r / 6227020800.0)
+            1.0 / 3628800 + r * (1.0 / 39916800 + r * (1.0 / 479001600 + r * (1.0 / 6227020800))
         )))))))))))  # fmt: skip
     return p * _pow2(np.int64(n))
 
@@ -83,118 +85,232 @@ def _log_normal(x):  # pragma: no cover - compiled
 
 
 @_compiled()
-def softmax_step(q, A, S, pi, V, log_pi, m, lt, want_log):  # pragma: no cover - compiled
-    """Log-sum-exp over the actions of ``q [A*S]`` (action-major): ``pi [A*S]``, ``V [S]``
-    and, if ``want_log``, ``log_pi [A*S]``. The exp loop has no branch, so LLVM
-    vectorises it; results below the normal range (other than from ``-inf``, rare) are
-    redone with libm afterwards."""
-    for s in range(S):
-        m[s] = q[s]
+def softmax_block(q, A, n, qs, pi, ps, p0, V, v0, log_pi, m, lt, want_log):  # pragma: no cover
+    """Log-sum-exp over the actions of ``n`` states, entry ``(a, j)`` of the Q-values at
+    ``q[a*qs + j]``: ``pi[a*ps + p0 + j]``, ``V[v0 + j]`` and, if ``want_log``,
+    ``log_pi[a*ps + p0 + j]`` (``m, lt``: work arrays of ``n``). The exp loop has no branch,
+    so LLVM vectorises it; results below the normal range (other than from ``-inf``, rare)
+    are redone with libm afterwards."""
+    mj = m[:n]
+    tj = lt[:n]
+    Vj = V[v0 : v0 + n]
+    for j in range(n):
+        mj[j] = q[j]
     for a in range(1, A):
-        o = a * S
-        for s in range(S):
-            m[s] = max(m[s], q[o + s])
-    for s in range(S):
-        lt[s] = 0.0
+        qa = q[a * qs : a * qs + n]
+        for j in range(n):
+            mj[j] = max(mj[j], qa[j])
+    for j in range(n):
+        tj[j] = 0.0
     low = 0
     for a in range(A):
-        o = a * S
-        for s in range(S):
-            x = q[o + s] - m[s]
+        qa = q[a * qs : a * qs + n]
+        pa = pi[a * ps + p0 : a * ps + p0 + n]
+        for j in range(n):
+            x = qa[j] - mj[j]
             tiny = x < -708.0
             low += tiny & (x > -np.inf)
             e = _exp_poly(max(x, -708.0))
             e = 0.0 if tiny else e
-            pi[o + s] = e
-            lt[s] += e
+            pa[j] = e
+            tj[j] += e
     if low:
-        for i in range(A * S):
-            x = q[i] - m[i % S]
-            if x < -708.0:
-                pi[i] = np.exp(x)
-        for s in range(S):
-            lt[s] = 0.0
+        for j in range(n):
+            tj[j] = 0.0
         for a in range(A):
-            o = a * S
-            for s in range(S):
-                lt[s] += pi[o + s]
+            qa = q[a * qs : a * qs + n]
+            pa = pi[a * ps + p0 : a * ps + p0 + n]
+            for j in range(n):
+                x = qa[j] - mj[j]
+                if x < -708.0:
+                    pa[j] = np.exp(x)
+                tj[j] += pa[j]
     if want_log:
-        for s in range(S):
-            V[s] = _log_normal(lt[s])
+        for j in range(n):
+            Vj[j] = _log_normal(tj[j])
         for a in range(A):
-            o = a * S
-            for s in range(S):
-                log_pi[o + s] = (q[o + s] - m[s]) - V[s]
-    for s in range(S):
-        tot = lt[s]
-        lt[s] = 1.0 / tot
-        V[s] = m[s] + _log_normal(tot)
+            qa = q[a * qs : a * qs + n]
+            la = log_pi[a * ps + p0 : a * ps + p0 + n]
+            for j in range(n):
+                la[j] = (qa[j] - mj[j]) - Vj[j]
+    for j in range(n):
+        tot = tj[j]
+        tj[j] = 1.0 / tot
+        Vj[j] = mj[j] + _log_normal(tot)
     for a in range(A):
-        o = a * S
-        for s in range(S):
-            pi[o + s] *= lt[s]
+        pa = pi[a * ps + p0 : a * ps + p0 + n]
+        for j in range(n):
+            pa[j] *= tj[j]
+
+
+#: states per block of the ELL passes: the block's Q-values (``A * BLOCK`` doubles) stay in
+#: L1 between the gather and the log-sum-exp
+BLOCK = 256
 
 
 @_compiled()
-def ell_product(idx, dat, W, x, base, out):  # pragma: no cover - compiled
-    """``out = base + M x`` for ``M`` in padded-row (ELL) form: ``idx, dat [W * n]`` slot-major
-    (slot ``k`` of row ``i`` at ``k * n + i``, padding ``0`` with weight ``0``). Each slot
-    is a contiguous sweep over the rows, which LLVM vectorises with gathers."""
-    n = out.shape[0]
-    for i in range(n):
-        out[i] = base[i] + dat[i] * x[idx[i]]
-    for k in range(1, W):
-        o = k * n
-        for i in range(n):
-            out[i] += dat[o + i] * x[idx[o + i]]
+def _ell_rows(idx, dat, lo, n, x, base, out):  # pragma: no cover - compiled
+    """``out[j] = base[j] + sum_k dat[lo+j, k] x[idx[lo+j, k]]`` for ``j < n``: rows of an
+    ELL matrix ``idx [., W]`` (``uint32``: no wrap-around test), ``dat [., W]`` (padding
+    weight 0); two accumulators, so that two loads are in flight."""
+    W = idx.shape[1]
+    ib = idx[lo : lo + n]
+    db = dat[lo : lo + n]
+    for j in range(n):
+        u = base[j]
+        v = 0.0
+        for h in range(W // 2):
+            u += db[j, 2 * h] * x[ib[j, 2 * h]]
+            v += db[j, 2 * h + 1] * x[ib[j, 2 * h + 1]]
+        if W % 2:
+            u += db[j, W - 1] * x[ib[j, W - 1]]
+        out[j] = u + v
 
 
 @_compiled()
-def soft_backward1(idx, dat, W, r, applicable, S, H, want_log):  # pragma: no cover
+def _q_block(idx, dat, base, Vn, last, S, s0, n, nb, q):  # pragma: no cover - compiled
+    """Q-values of states ``s0 .. s0+n`` into ``q[a*nb + j]``: ``base + T V_{t+1}`` (rows
+    ``a*S + s`` of the ELL transitions), only ``base`` at the last step."""
+    A = base.shape[0] // S
+    for a in range(A):
+        ba = base[a * S + s0 : a * S + s0 + n]
+        qa = q[a * nb : a * nb + n]
+        if last:
+            qa[:] = ba
+        else:  # V is finite: every state has an applicable action
+            _ell_rows(idx, dat, a * S + s0, n, Vn, ba, qa)
+
+
+@_compiled()
+def _masked(r, applicable):  # pragma: no cover - compiled
+    """The rewards, ``-inf`` where inapplicable."""
+    base = np.empty(r.shape[0])
+    for i in range(r.shape[0]):
+        base[i] = r[i] if applicable[i] else -np.inf
+    return base
+
+
+@_compiled()
+def soft_backward_ell(idx, dat, r, applicable, pi, log_pi, V, want_log):  # pragma: no cover
     """:func:`soft_backward` for one reward vector ``r [A*S]`` (``applicable [A*S]``), the
-    transitions in ELL form (:func:`ell_product`, rows ``a*S + s``): ``pi [H, A*S]``,
-    ``log_pi`` (``[H, A*S]``, or empty) and ``V [H+1, S]``."""
+    transitions in padded-row (ELL) form ``idx [A*S, W]`` (``uint32``), ``dat [A*S, W]``
+    (rows ``a*S + s``, padding weight 0). Fills ``pi [H, A*S]``, ``log_pi`` (``[H, A*S]`` if
+    ``want_log``) and ``V [H+1, S]``."""
+    _backward_ell(idx, dat, _masked(r, applicable), pi, log_pi, V, want_log, True)
+
+
+@_compiled()
+def _backward_ell(idx, dat, base, pi, log_pi, V, want_log, store):  # pragma: no cover
+    """The recursion of :func:`soft_backward_ell` from the masked rewards ``base``: each block
+    of states is gathered, then its log-sum-exp taken while its Q-values are in L1. With
+    ``store`` false, ``pi`` is one block's scratch ``[1, A*BLOCK]`` and only ``V`` is kept."""
+    H = V.shape[0] - 1
+    S = V.shape[1]
+    A = base.shape[0] // S
+    nb = min(S, BLOCK)
+    q = np.empty(A * nb)
+    m = np.empty(nb)
+    lt = np.empty(nb)
+    V[H] = 0.0
+    for t in range(H - 1, -1, -1):
+        lp = log_pi[t] if want_log else q
+        pt = pi[t] if store else pi[0]
+        for s0 in range(0, S, nb):
+            n = min(nb, S - s0)
+            _q_block(idx, dat, base, V[t + 1], t == H - 1, S, s0, n, nb, q)
+            if store:
+                softmax_block(q, A, n, nb, pt, S, s0, V[t], s0, lp, m, lt, want_log)
+            else:
+                softmax_block(q, A, n, nb, pt, nb, 0, V[t], s0, q, m, lt, False)
+
+
+@_compiled()
+def soft_pass_ell(idx, dat, idx_t, dat_t, r, applicable, d0, V):  # pragma: no cover
+    """One soft backward pass and one forward pass without storing the ``[H, A*S]`` policy:
+    the backward keeps only ``V [H+1, S]`` (filled here); the forward rebuilds each step's
+    policy ``pi_t = exp(r + T V_{t+1} - V_t)`` block by block, then gathers the next state
+    distribution over ``T^T`` (``idx_t, dat_t [S, W]``, columns ``a*S + s``). Returns the
+    occupancy ``[A*S]`` (what :func:`soft_backward_ell` then :func:`forward_ell` give)."""
+    H = V.shape[0] - 1
+    S = V.shape[1]
     AS = r.shape[0]
     A = AS // S
-    pi = np.empty((H, AS))
-    log_pi = np.empty((H, AS) if want_log else (0, AS))
-    V = np.zeros((H + 1, S))
-    q = np.empty(AS)
-    m = np.empty(S)
-    lt = np.empty(S)
-    base = np.empty(AS)  # the rewards, -inf where inapplicable
-    for i in range(AS):
-        base[i] = r[i] if applicable[i] else -np.inf
-    for t in range(H - 1, -1, -1):
-        if t == H - 1:
-            q[:] = base
-        else:  # V is finite: every state has an applicable action
-            ell_product(idx, dat, W, V[t + 1], base, q)
-        softmax_step(q, A, S, pi[t], V[t], log_pi[t] if want_log else q, m, lt, want_log)
-    return pi, log_pi, V
-
-
-@_compiled()
-def forward_occupancy1(idx_t, dat_t, W, pi, d0):  # pragma: no cover - compiled
-    """:func:`forward_occupancy` for one policy ``pi [H, A*S]`` from ``d0 [S]``, with the
-    transposed transitions in ELL form (rows ``s'``, columns ``a*S + s``): each next state
-    gathers from its predecessors, instead of a scatter."""
-    H, AS = pi.shape
-    S = d0.shape[0]
+    nb = min(S, BLOCK)
+    q = np.empty(A * nb)
+    base = _masked(r, applicable)
+    _backward_ell(idx, dat, base, np.empty((1, A * nb)), np.empty((0, AS)), V, False, False)
     occ = np.zeros(AS)
     x = np.empty(AS)
     d = d0.copy()
     zero = np.zeros(S)
     for t in range(H):
-        pt = pi[t]
-        for o in range(0, AS, S):
-            for s in range(S):
-                xi = pt[o + s] * d[s]
-                x[o + s] = xi
-                occ[o + s] += xi
+        Vt = V[t]
+        for s0 in range(0, S, nb):
+            n = min(nb, S - s0)
+            _q_block(idx, dat, base, V[t + 1], t == H - 1, S, s0, n, nb, q)
+            for a in range(A):
+                low = 0
+                qa = q[a * nb : a * nb + n]
+                xa = x[a * S + s0 : a * S + s0 + n]
+                oa = occ[a * S + s0 : a * S + s0 + n]
+                vb = Vt[s0 : s0 + n]
+                db = d[s0 : s0 + n]
+                for j in range(n):  # branch-free, as in softmax_block
+                    y = qa[j] - vb[j]
+                    tiny = y < -708.0
+                    low += tiny & (y > -np.inf)
+                    e = _exp_poly(max(y, -708.0))
+                    e = (0.0 if tiny else e) * db[j]
+                    xa[j] = e
+                    oa[j] += e
+                if low:
+                    for j in range(n):
+                        y = qa[j] - vb[j]
+                        if y < -708.0:
+                            oa[j] -= xa[j]
+                            xa[j] = np.exp(y) * db[j]
+                            oa[j] += xa[j]
         if t < H - 1:
-            ell_product(idx_t, dat_t, W, x, zero, d)
+            _ell_rows(idx_t, dat_t, 0, S, x, zero, d)
     return occ
+
+
+@_compiled()
+def forward_ell(idx_t, dat_t, pi, d0):  # pragma: no cover - compiled
+    """:func:`forward_occupancy` ``[A*S]`` for one policy ``pi [H, A*S]`` from ``d0 [S]``,
+    with the transposed transitions in ELL form ``idx_t, dat_t [S, W]`` (rows ``s'``,
+    columns ``a*S + s``): each next state gathers from its predecessors, instead of a
+    scatter."""
+    H, AS = pi.shape
+    S = d0.shape[0]
+    occ = np.empty(AS)
+    dt = np.empty((H, S))
+    dt[0] = d0
+    _forward_ell(idx_t, dat_t, pi, dt, np.empty(AS), occ, np.zeros(S))
+    return occ
+
+
+@_compiled()
+def _forward_ell(idx_t, dat_t, pi, dt, x, occ, zero):  # pragma: no cover - compiled
+    """The recursion of :func:`forward_ell` from ``dt[0]``: fills the state distributions
+    ``dt [H, S]`` and the occupancy ``occ [A*S]`` (``x [A*S]``: work; ``zero [S]``: zeros)."""
+    H, AS = pi.shape
+    S = dt.shape[1]
+    A = AS // S
+    occ[:] = 0.0
+    for t in range(H):
+        pt = pi[t]
+        d = dt[t]
+        for a in range(A):
+            pa = pt[a * S : (a + 1) * S]
+            xa = x[a * S : (a + 1) * S]
+            oa = occ[a * S : (a + 1) * S]
+            for s in range(S):
+                v = pa[s] * d[s]
+                xa[s] = v
+                oa[s] += v
+        if t < H - 1:
+            _ell_rows(idx_t, dat_t, 0, S, x, zero, dt[t + 1])
 
 
 @_compiled()
@@ -242,7 +358,8 @@ def soft_backward(indptr, indices, data, r, applicable, H, want_log):  # pragma:
                     for b in range(B):
                         qa[o + b] = -np.inf
         lp = log_pi[t].reshape(A * SB) if want_log else qf
-        softmax_step(qf, A, SB, pi[t].reshape(A * SB), V[t], lp, m, tot, want_log)
+        pt = pi[t].reshape(A * SB)
+        softmax_block(qf, A, SB, SB, pt, SB, 0, V[t], 0, lp, m, tot, want_log)
     return pi.reshape(H, A, S, B), log_pi, V.reshape(H + 1, S, B)
 
 
@@ -493,3 +610,220 @@ def segment_posterior(
                 for b in range(B):
                     init[s, b] += w * val[q, b] * beta[q - lo, b] / z[b]
     return OK, -1, -1, occ, init, ll
+
+
+
+@_compiled()
+def _dual_work(S, AS, H, K):  # pragma: no cover - compiled
+    """Work arrays of :func:`_dual_value`: ``pi [H, AS]``, ``V [H+1, S]``, ``r, x, occ [AS]``,
+    ``dt [H, S]``, ``G [AS, K]``, ``m_next, m_t [S, K]``, ``zero [S]``."""
+    return (np.empty((H, AS)), np.empty((H + 1, S)), np.empty(AS), np.empty(AS), np.empty(AS),
+            np.empty((H, S)), np.empty((AS, K)), np.empty((S, K)), np.empty((S, K)),
+            np.zeros(S))  # fmt: skip
+
+
+@_compiled()
+def _dual_value(idx, dat, idx_t, dat_t, F, applicable, w, q0, work, mu):  # pragma: no cover
+    """``q0 . V_0`` for weights ``w [K]`` (returned) and the soft policy's feature counts from
+    ``q0 [S]`` into ``mu [K]``: :func:`soft_backward_ell`, then :func:`forward_ell`, keeping
+    the policy and the state distributions ``d_t`` in ``work`` for :func:`_dual_jacobian`."""
+    pi, V, r, x, occ, dt = work[0], work[1], work[2], work[3], work[4], work[5]
+    AS = pi.shape[1]
+    S = V.shape[1]
+    K = F.shape[1]
+    for i in range(AS):
+        u = 0.0
+        for k in range(K):
+            u += F[i, k] * w[k]
+        r[i] = u if applicable[i] else -np.inf
+    _backward_ell(idx, dat, r, pi, pi[:0], V, False, True)
+    value = 0.0
+    for s in range(S):
+        value += q0[s] * V[0, s]
+        dt[0, s] = q0[s]
+    _forward_ell(idx_t, dat_t, pi, dt, x, occ, work[9])
+    mu[:] = 0.0
+    for i in range(AS):
+        for k in range(K):
+            mu[k] += occ[i] * F[i, k]
+    return value
+
+
+@_compiled()
+def _dual_jacobian(idx, dat, F, work, jac):  # pragma: no cover - compiled
+    """``d mu / d w`` ``[K, K]`` into ``jac`` for the policy of the last :func:`_dual_value`:
+    ``sum_t E[psi_t psi_t^T]`` with ``psi_t = G_t(s_t, a_t) - m_t(s_t)``, where ``G_t(s, a) =
+    phi(s, a) + E[m_{t+1}(s')]`` are the expected features from ``(s, a)`` on and ``m_t(s) =
+    sum_a pi_t(a|s) G_t(s, a)`` (``psi_t`` is the score of ``log pi_t(a_t|s_t)``)."""
+    pi, dt, G, m_next, m_t = work[0], work[5], work[6], work[7], work[8]
+    H, AS = pi.shape
+    S = dt.shape[1]
+    A = AS // S
+    K = F.shape[1]
+    Wd = idx.shape[1]
+    jac[:] = 0.0
+    for t in range(H - 1, -1, -1):
+        pt = pi[t]
+        m_t[:] = 0.0
+        for a in range(A):
+            for s in range(S):
+                i = a * S + s
+                for k in range(K):
+                    G[i, k] = F[i, k]
+                if t < H - 1:
+                    for h in range(Wd):
+                        p = dat[i, h]
+                        sn = idx[i, h]
+                        for k in range(K):
+                            G[i, k] += p * m_next[sn, k]
+                for k in range(K):
+                    m_t[s, k] += pt[i] * G[i, k]
+        for a in range(A):
+            for s in range(S):
+                i = a * S + s
+                c = pt[i] * dt[t, s]
+                if c == 0.0:
+                    continue
+                for k in range(K):
+                    G[i, k] -= m_t[s, k]
+                for k in range(K):
+                    ck = c * G[i, k]
+                    for l in range(k + 1):
+                        jac[k, l] += ck * G[i, l]
+        for s in range(S):
+            for k in range(K):
+                m_next[s, k] = m_t[s, k]
+    for k in range(K):
+        for l in range(k):
+            jac[l, k] = jac[k, l]
+
+
+@_compiled()
+def soft_dual_ell(idx, dat, idx_t, dat_t, F, applicable, W, q0, H, hess):  # pragma: no cover
+    """The MaxEnt dual's terms for a batch of weights ``W [B, K]``, restart by restart over
+    the ELL transitions (``idx, dat [A*S, W]``; ``idx_t, dat_t [S, W]`` of ``T^T``), features
+    ``F [A*S, K]``, starts ``q0 [S, B]``: ``value [B]`` (``q0 . V_0``), the feature counts
+    ``mu [B, K]`` and, if ``hess``, ``d mu / d w`` ``[B, K, K]`` (:func:`_dual_jacobian`)."""
+    AS, K = F.shape
+    S = q0.shape[0]
+    B = W.shape[0]
+    work = _dual_work(S, AS, H, K)
+    value = np.empty(B)
+    mu = np.empty((B, K))
+    jac = np.empty((B if hess else 0, K, K))
+    q = np.empty(S)
+    for b in range(B):
+        for s in range(S):
+            q[s] = q0[s, b]
+        value[b] = _dual_value(idx, dat, idx_t, dat_t, F, applicable, W[b], q, work, mu[b])
+        if hess:
+            _dual_jacobian(idx, dat, F, work, jac[b])
+    return value, mu, jac
+
+
+@_compiled()
+def _dual_terms_one(idx, dat, idx_t, dat_t, F, applicable, w, q, target, l2, work, g):  # noqa
+    """The dual ``f = q . V_0 - w . target + l2/2 |w|^2`` (returned) and its gradient ``g``."""
+    f = _dual_value(idx, dat, idx_t, dat_t, F, applicable, w, q, work, g)
+    for k in range(w.shape[0]):
+        f += w[k] * (0.5 * l2 * w[k] - target[k])
+        g[k] += l2 * w[k] - target[k]
+    return f
+
+
+@_compiled()
+def _projected_max(w, g, bound):  # pragma: no cover - compiled
+    """``max_k |clip(w - g, -bound, bound) - w|`` (L-BFGS-B's measure of optimality)."""
+    out = 0.0
+    for k in range(w.shape[0]):
+        out = max(out, abs(min(max(w[k] - g[k], -bound), bound) - w[k]))
+    return out
+
+
+@_compiled()
+def newton_dual_ell(idx, dat, idx_t, dat_t, F, applicable, W0, target, q0, H, l2, tol,
+                    bound, maxiter, halvings):  # fmt: skip  # pragma: no cover - compiled
+    """Projected Newton (Bertsekas 1982) on each restart's MaxEnt dual, from ``W0 [B, K]``
+    (inside the box ``|w_k| <= bound``) to the counts ``target [B, K]`` from ``q0 [S, B]``.
+    Weights on the box whose gradient points out are held; the others take the Newton step
+    of the reduced Hessian on its range (a null direction, e.g. a feature whose total is the
+    same on every trajectory, has no gradient when the counts are attainable), projected onto
+    the box and halved until the Armijo condition holds along that arc, or, where ``f``
+    changes by no more than its round-off, the projected gradient shrinks. Returns ``W``,
+    ``done [B]`` (projected gradient at most ``tol``: L-BFGS-B's ``gtol``), iterations and
+    evaluations ``[B]``. A restart whose gradient has a component off the Hessian's range,
+    or whose step finds no decrease, stops with ``done`` false."""
+    AS, K = F.shape
+    S = q0.shape[0]
+    B = W0.shape[0]
+    work = _dual_work(S, AS, H, K)
+    W = W0.copy()
+    done = np.zeros(B, dtype=np.bool_)
+    nit = np.zeros(B, dtype=np.int64)
+    nfev = np.zeros(B, dtype=np.int64)
+    q = np.empty(S)
+    g = np.empty(K)
+    gt = np.empty(K)
+    wt = np.empty(K)
+    step = np.empty(K)
+    jac = np.empty((K, K))
+    Hr = np.empty((K, K))
+    held = np.empty(K, dtype=np.bool_)
+    for b in range(B):
+        for s in range(S):
+            q[s] = q0[s, b]
+        w, mu = W[b], target[b]
+        f = _dual_terms_one(idx, dat, idx_t, dat_t, F, applicable, w, q, mu, l2, work, g)
+        nfev[b] = 1
+        pg = _projected_max(w, g, bound)
+        while pg > tol and nit[b] < maxiter:
+            nit[b] += 1
+            _dual_jacobian(idx, dat, F, work, jac)  # at w: the last evaluation's policy
+            for k in range(K):
+                held[k] = (w[k] <= -bound and g[k] > 0) or (w[k] >= bound and g[k] < 0)
+            for k in range(K):
+                for j in range(K):
+                    Hr[k, j] = 0.0 if held[k] or held[j] else jac[k, j] + (l2 if k == j else 0.0)
+                if held[k]:
+                    Hr[k, k] = 1.0
+            if not np.all(np.isfinite(Hr)):
+                break
+            lam, vec = np.linalg.eigh(Hr)  # ascending
+            if not lam[K - 1] > 0:
+                break
+            ok = True
+            step[:] = 0.0
+            for j in range(K):
+                c = 0.0
+                for k in range(K):
+                    if not held[k]:
+                        c += vec[k, j] * g[k]
+                if lam[j] > 1e-12 * lam[K - 1]:
+                    for k in range(K):
+                        step[k] += vec[k, j] * (c / lam[j])
+                elif abs(c) > tol:
+                    ok = False
+            if not ok:
+                break
+            alpha = 1.0
+            accepted = False
+            for _ in range(halvings):
+                decrease = 0.0
+                for k in range(K):
+                    wt[k] = min(max(w[k] - alpha * step[k], -bound), bound)
+                    decrease += g[k] * (wt[k] - w[k])
+                ft = _dual_terms_one(idx, dat, idx_t, dat_t, F, applicable, wt, q, mu, l2,
+                                     work, gt)  # fmt: skip
+                nfev[b] += 1
+                pgt = _projected_max(wt, gt, bound)
+                if ft <= f + 1e-4 * decrease or (ft <= f + 1e-13 * (1 + abs(f)) and pgt < pg):
+                    accepted = True
+                    break
+                alpha *= 0.5
+            if not accepted:  # the work arrays now hold the last trial's policy
+                break
+            w[:] = wt
+            g[:] = gt
+            f, pg = ft, pgt
+        done[b] = pg <= tol
+    return W, done, nit, nfev

@@ -105,19 +105,27 @@ def optimal_q(mdp: MDP, weights, discount: float, *, max_iter: int = 10_000):
     raise RuntimeError(f"policy iteration did not converge in {max_iter} iterations")
 
 
-def _evaluate(mdp: MDP, r: np.ndarray, probs: np.ndarray, g: float) -> np.ndarray:
-    """Solve ``(I - g P_pi) V = r_pi`` for action-major ``r``, ``probs`` ``[A, S]``."""
+def policy_transition(mdp: MDP, probs: np.ndarray):
+    """``P_pi[s, s'] = sum_a probs[a, s] T(s'|s, a)`` for action-major ``probs`` ``[A, S]``:
+    dense ``[S, S]``, or sparse CSC when the MDP's transitions are sparse."""
     S, A = mdp.n_states, mdp.n_actions
-    r_pi = (probs * r).sum(axis=0)
     T = mdp.transition_flat  # (A*S, S), row a*S + s
     if sp.issparse(T):
         mix = sp.csr_matrix(
             (probs.reshape(A * S), (np.tile(np.arange(S), A), np.arange(A * S))),
             shape=(S, A * S),
         )
-        P = (mix @ T).tocsc()
+        return (mix @ T).tocsc()
+    return np.einsum("as,asn->sn", probs, np.asarray(T).reshape(A, S, S))
+
+
+def _evaluate(mdp: MDP, r: np.ndarray, probs: np.ndarray, g: float) -> np.ndarray:
+    """Solve ``(I - g P_pi) V = r_pi`` for action-major ``r``, ``probs`` ``[A, S]``."""
+    S = mdp.n_states
+    r_pi = (probs * r).sum(axis=0)
+    P = policy_transition(mdp, probs)
+    if sp.issparse(P):
         return np.asarray(spla.spsolve(sp.identity(S, format="csc") - g * P, r_pi)).ravel()
-    P = np.einsum("as,asn->sn", probs, np.asarray(T).reshape(A, S, S))
     return np.linalg.solve(np.eye(S) - g * P, r_pi)
 
 

@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import stationary
+from .discounted import check_discount
 from .inference import posterior
 from .maxent import MAX_WEIGHT, maxent_irl, solve_dual
 from .mdp import MDP, check_weights
@@ -68,6 +70,7 @@ def hidden_data_em(
     m_step_tol: float = 1e-8,
     cv_seed: int = 0,
     memory_budget=None,
+    discount: float | None = None,
 ) -> EMResult:
     """Hidden Data EM.
 
@@ -97,6 +100,16 @@ def hidden_data_em(
         processed in chunks that fit it (see :func:`irl.posterior`).
         ``l2="cv"`` picks the ridge from :data:`irl.selection.L2_GRID` by 5-fold held-out
         observed-data log-likelihood (folds drawn with ``cv_seed``; every fit runs this EM).
+    discount : float in [0, 1), optional
+        Model the expert as the stationary soft policy of the ``discount``-ed infinite-horizon
+        MDP (:mod:`irl.stationary`) instead of the finite-horizon one: an expert who plans
+        for ever and is watched for ``H`` steps. The E-step is the same exact forward-backward
+        with that policy at every step. The M-step objective (expected complete-data
+        log-likelihood) has no closed-form feature-matching solution here, so EM is run to its
+        fixed point directly: L-BFGS-B on the observed-data log-likelihood, whose gradient is
+        the E-step's expectation of the complete-data gradient (Fisher's identity), one exact
+        E-step per evaluation. Its stationary points are the EM fixed points;
+        ``iterations`` then counts L-BFGS iterations.
 
     With nothing hidden the E-step does not depend on the weights, so EM is a
     single MaxEnt solve: we return :func:`maxent_irl`'s weights directly.
@@ -113,24 +126,33 @@ def hidden_data_em(
     m_step_tol = check_finite_float("m_step_tol", m_step_tol, low=0.0)
     check_memory_budget(memory_budget)
     check_reward_range(mdp, MAX_WEIGHT)
+    if discount is not None:
+        discount = check_discount(discount)
     if l2 != "cv":  # identical trajectories: one weighted row (the folds of cv need all)
         trajectories = as_observations(mdp, trajectories, collapse=True)
     obs = check_demonstrations(mdp, trajectories)
     K = mdp.n_features
     if check_l2(l2) == "cv":
         opts = dict(restarts=restarts, seed=seed, select=select, init=init,
-                    init_scale=init_scale, max_iter=max_iter, tol=tol, m_step_tol=m_step_tol)
+                    init_scale=init_scale, max_iter=max_iter, tol=tol, m_step_tol=m_step_tol,
+                    discount=discount)
 
         def fit(train, lam):
             return hidden_data_em(mdp, train, l2=lam, **opts).weights
 
-        chosen, _ = cv_l2(fit, mdp, obs, seed=cv_seed)
+        chosen, _ = cv_l2(fit, mdp, obs, seed=cv_seed, discount=discount)
         return hidden_data_em(mdp, obs, l2=chosen, **opts)
 
+    if discount is None:
+        log_lik = lambda W: posterior(mdp, W, obs, memory_budget=memory_budget)  # noqa: E731
+        entropy_of = causal_entropy
+    else:
+        log_lik = lambda W: stationary.posterior(mdp, W, obs, discount, memory_budget)  # noqa: E731
+        entropy_of = lambda m, w: stationary.causal_entropy(m, w, discount)  # noqa: E731
     if obs.fully_observed:
-        res = maxent_irl(mdp, obs, l2=l2, tol=m_step_tol)
-        ll = posterior(mdp, res.weights[None], obs).log_likelihood.sum(axis=0)
-        ent = causal_entropy(mdp, res.weights)
+        res = maxent_irl(mdp, obs, l2=l2, tol=m_step_tol, discount=discount)
+        ll = log_lik(res.weights[None]).log_likelihood.sum(axis=0)
+        ent = entropy_of(mdp, res.weights)
         return EMResult(
             weights=res.weights,
             iterations=1,
@@ -157,13 +179,23 @@ def hidden_data_em(
     active = np.ones(restarts, dtype=bool)
     iterations = np.zeros(restarts, dtype=int)
     history = [[] for _ in range(restarts)]
-    for _ in range(max_iter):
+    if discount is not None:
+        ll0 = log_lik(W).log_likelihood.sum(axis=0)
+        for r in range(restarts):
+            history[r].append({"weights": W[r].copy(), "log_likelihood": float(ll0[r])})
+        W, res = stationary.fit_observed(mdp, obs, W, discount, l2=l2, tol=m_step_tol,
+                                         maxiter=max(1000, max_iter), max_weight=MAX_WEIGHT,
+                                         memory_budget=memory_budget)
+        iterations[:] = res.nit
+        active[:] = not res.success
+    for _ in range(max_iter if discount is None else 0):
         idx = np.flatnonzero(active)
         Wa = W[idx]
         post = posterior(mdp, Wa, obs, memory_budget=memory_budget)  # E-step (Eq. 5)
         ll = post.log_likelihood.sum(axis=0)
         W_new, _ = solve_dual(
-            mdp, post.features, post.initial, Wa, l2=l2, tol=m_step_tol, memory_budget=memory_budget
+            mdp, post.features, post.initial, Wa, l2=l2, tol=m_step_tol,
+            memory_budget=memory_budget, newton=True,
         )
         for j, r in enumerate(idx):
             history[r].append({"weights": Wa[j].copy(), "log_likelihood": float(ll[j])})
@@ -174,8 +206,8 @@ def hidden_data_em(
         if not active.any():
             break
 
-    ll = posterior(mdp, W, obs, memory_budget=memory_budget).log_likelihood.sum(axis=0)
-    entropy = np.array([causal_entropy(mdp, w) for w in W])
+    ll = log_lik(W).log_likelihood.sum(axis=0)
+    entropy = np.array([entropy_of(mdp, w) for w in W])
     for r in range(restarts):
         history[r].append({"weights": W[r].copy(), "log_likelihood": float(ll[r])})
     score = ll if select == "likelihood" else entropy

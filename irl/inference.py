@@ -9,6 +9,7 @@ the number of non-zero transitions, for all trajectories at once.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,12 +37,15 @@ class Posterior:
 
     ``features``: mean posterior feature counts ``[K]`` (or ``[B, K]``);
     ``initial``: mean posterior of ``s_0`` ``[S]`` (or ``[S, B]``);
-    ``log_likelihood``: per trajectory ``[N]`` (or ``[N, B]``).
+    ``log_likelihood``: per trajectory ``[N]`` (or ``[N, B]``);
+    ``occupancy``: mean posterior state-action counts ``sum_t P(s_t=s, a_t=a | Y)``,
+    action-major ``[A, S]`` (or ``[A, S, B]``).
     """
 
     features: np.ndarray
     initial: np.ndarray
     log_likelihood: np.ndarray
+    occupancy: np.ndarray | None = None
 
 
 def _impossible(scale: np.ndarray, step: int, what: str, trajectories=None):
@@ -87,10 +91,12 @@ def _posterior_pi(mdp, pi, obs, extra, memory_budget, log_policy) -> Posterior:
         return _log_space_posterior(mdp, log_policy(), obs, budget)
     occupancy, initial, ll_rows = out
     log_lik = ll_rows[obs.index]
+    occupancy = occupancy.reshape((A, S) + extra)
     return Posterior(
-        feature_counts(mdp, occupancy.reshape((A, S) + extra)),
+        feature_counts(mdp, occupancy),
         initial.reshape((S,) + extra),
         log_lik.reshape((len(log_lik),) + extra),
+        occupancy,
     )
 
 
@@ -101,40 +107,56 @@ def _row_owners(obs: Observations) -> np.ndarray:
     return np.unique(obs.index, return_index=True)[1]
 
 
-def _segment_posterior(mdp: MDP, pi: np.ndarray, obs: Observations):
-    """Occupancy ``[A, S, B]`` and initial posterior ``[S, B]`` (means over trajectories) and
-    log-likelihood per row ``[R, B]``; ``None`` when the scaled messages underflow."""
-    H = mdp.horizon
-    B = pi.shape[3]
+#: ``id(obs) -> (weakref to obs, its pieces)``: the pieces of the last few evidence sets
+#: (an EM runs the E-step on the same set every iteration)
+_PIECES: dict = {}
+
+
+def _pieces(obs: Observations):
+    """``(Es [R, H+1, S], Ga [R, H, A], weight [R], known [R, H+1], state [R, H+1], seg_r,
+    seg_i, seg_j)``: the evidence rows and the pieces between consecutive cut points (known
+    states, and the two ends) of :func:`_segment_posterior`; cached per ``obs``."""
+    hit = _PIECES.get(id(obs))
+    if hit is not None and hit[0]() is obs:
+        return hit[1]
+    H = obs.action_ev.shape[0]
     Es = np.ascontiguousarray(np.moveaxis(obs.state_ev, 2, 0), dtype=float)  # [R, H+1, S]
     Ga = np.ascontiguousarray(np.moveaxis(obs.action_ev, 2, 0), dtype=float)  # [R, H, A]
-    weight = obs.row_counts
-    owners = _row_owners(obs)
     known = (Es > 0).sum(axis=2) == 1  # [R, H+1]: the state is known exactly
     state = Es.argmax(axis=2)  # [R, H+1]: that state
-
-    # pieces between consecutive cut points (known states, and the two ends)
     cut = known.copy()
     cut[:, 0] = cut[:, H] = True
     r_cut, t_cut = np.nonzero(cut)
     same = r_cut[1:] == r_cut[:-1]
-    seg_r, seg_i, seg_j = r_cut[:-1][same], t_cut[:-1][same], t_cut[1:][same]
+    segs = (r_cut[:-1][same], t_cut[:-1][same], t_cut[1:][same])
+    out = (Es, Ga, obs.row_counts, known, state) + tuple(x.astype(np.int64) for x in segs)
+    if len(_PIECES) >= 8:
+        _PIECES.clear()
+    _PIECES[id(obs)] = (weakref.ref(obs), out)
+    return out
+
+
+def _segment_posterior(mdp: MDP, pi: np.ndarray, obs: Observations):
+    """Occupancy ``[A, S, B]`` and initial posterior ``[S, B]`` (means over trajectories) and
+    log-likelihood per row ``[R, B]``; ``None`` when the scaled messages underflow."""
+    B = pi.shape[3]
+    Es, Ga, weight, known, state, seg_r, seg_i, seg_j = _pieces(obs)
     status, where, step, occupancy, initial, ll = _kernels.segment_posterior(
-        *mdp.csr_arrays()[:3], pi, mdp.initial, Es, Ga, weight, known, state,
-        seg_r.astype(np.int64), seg_i.astype(np.int64), seg_j.astype(np.int64),
+        *mdp.csr_arrays()[:3], pi, mdp.initial, Es, Ga, weight, known, state, seg_r, seg_i,
+        seg_j,
     )  # fmt: skip
     if status == _kernels.UNDERFLOW:
         return None
     if status != _kernels.OK:
         what = "action" if status == _kernels.IMPOSSIBLE_ACTION else "state"
-        raise _impossible(np.zeros(1), int(step), what, owners[where : where + 1])
+        raise _impossible(np.zeros(1), int(step), what, _row_owners(obs)[where : where + 1])
 
     rows0 = np.flatnonzero(known[:, 0])
     if rows0.size:  # a known first state: its factor p0(s_0) e_0(s_0), a one-hot posterior
         s0 = state[rows0, 0]
         p = mdp.initial[s0] * Es[rows0, 0, s0]
         if not np.all(p > 0):
-            raise _impossible(p, 0, "state", owners[rows0])
+            raise _impossible(p, 0, "state", _row_owners(obs)[rows0])
         ll[rows0] += np.log(p)[:, None]
         np.add.at(initial, s0, np.repeat(weight[rows0, None], B, axis=1))
     N = weight.sum()
@@ -178,6 +200,7 @@ def _log_space_posterior(
         sum(p.features * w for p, w in zip(parts, weights, strict=True)) / total,
         sum(p.initial * w for p, w in zip(parts, weights, strict=True)) / total,
         ll_rows[obs.index],
+        sum(p.occupancy * w for p, w in zip(parts, weights, strict=True)) / total,
     )
 
 
@@ -235,7 +258,8 @@ def _log_space_rows(mdp: MDP, log_pi: np.ndarray, obs: Observations) -> Posterio
     initial = (np.einsum("snb,n->sb", post0, weight) / total).reshape((S,) + extra)
     log_lik = log_lik[obs.index]
     return Posterior(
-        feature_counts(mdp, occupancy), initial, log_lik.reshape((len(log_lik),) + extra)
+        feature_counts(mdp, occupancy), initial, log_lik.reshape((len(log_lik),) + extra),
+        occupancy,
     )
 
 
@@ -270,9 +294,11 @@ def posterior(mdp: MDP, weights, trajectories, *, memory_budget=None) -> Posteri
         np.concatenate([p.features for p in parts], axis=0),
         np.concatenate([p.initial for p in parts], axis=1),
         np.concatenate([p.log_likelihood for p in parts], axis=1),
+        np.concatenate([p.occupancy for p in parts], axis=2),
     )
     if w.ndim == 1:
-        return Posterior(post.features[0], post.initial[:, 0], post.log_likelihood[:, 0])
+        return Posterior(post.features[0], post.initial[:, 0], post.log_likelihood[:, 0],
+                         post.occupancy[..., 0])
     return post
 
 

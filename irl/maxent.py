@@ -15,12 +15,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import minimize
+from scipy.optimize import OptimizeResult, minimize
 
+from . import _kernels
+from .discounted import check_discount
 from .inference import empirical_initial
 from .mdp import MDP, check_weights
-from .planning import check_memory_budget, soft_solution
+from .planning import check_memory_budget, dual_arrays, soft_solution
 from .selection import check_l2, cv_l2
+from .stationary import fit_counts
 from .trajectory import Observations, as_observations
 from .validation import (
     check_demonstrations,
@@ -85,6 +88,18 @@ def observed_feature_counts(mdp: MDP, obs: Observations) -> np.ndarray:
     return total / weight.sum()
 
 
+def observed_counts(mdp: MDP, obs: Observations) -> np.ndarray:
+    """Mean per-trajectory counts ``[A, S]`` of the steps whose state and action are both
+    observed exactly (one candidate each); other steps are ignored."""
+    obs = obs.collapsed()
+    H = mdp.horizon
+    s_ev, a_ev = obs.state_ev[:H] > 0, obs.action_ev > 0  # [H, S, R], [H, A, R]
+    known = (s_ev.sum(axis=1) == 1) & (a_ev.sum(axis=1) == 1)  # [H, R]
+    weight = obs.row_counts * known  # [H, R]
+    counts = np.einsum("tar,tsr,tr->as", a_ev, s_ev, weight)
+    return counts / obs.row_counts.sum()
+
+
 def _dual_and_grad(mdp: MDP, W, mu, q0, l2: float, memory_budget=None):
     """Batched dual: ``W`` ``[B, K]``, ``mu`` ``[B, K]``, ``q0`` ``[S, B]``."""
     V, mu_model = soft_solution(mdp, W, q0, memory_budget)
@@ -113,6 +128,7 @@ def solve_dual(
     maxiter: int = 500,
     max_weight: float = MAX_WEIGHT,
     memory_budget=None,
+    newton: bool = False,
 ):
     """Minimise the MaxEnt dual for one (``mu [K]``) or a batch (``mu [B, K]``) of targets.
 
@@ -121,26 +137,76 @@ def solve_dual(
     gradient entry (a feature-count mismatch) is below ``tol`` or ``f`` stops
     decreasing. Returns ``(weights, OptimizeResult)``. ``memory_budget``: bytes for the
     batch's policies (chunks of restarts, :func:`irl.planning.soft_solution`).
+
+    With ``newton``, each restart is first solved by projected Newton with the exact Hessian
+    (:func:`irl._kernels.newton_dual_ell`; up to :data:`NEWTON_MAX_FEATURES` features, where
+    the compiled path exists) to the same projected-gradient ``tol``; L-BFGS-B then solves only
+    the restarts Newton did not finish. Newton goes on to the exact minimiser within the
+    tolerance, so weights whose gradient is tiny (e.g. a ridge pulling at a feature that is
+    never seen) end nearer to it than L-BFGS-B leaves them.
     """
     mu = np.atleast_2d(np.asarray(mu, dtype=float))
     B, K = mu.shape
     q0 = np.asarray(q0, dtype=float)
     q0 = np.repeat(q0[:, None], B, axis=1) if q0.ndim == 1 else q0
-    w0 = np.atleast_2d(np.asarray(w0, dtype=float)).reshape(B, K)
+    w0 = np.clip(np.atleast_2d(np.asarray(w0, dtype=float)).reshape(B, K), -max_weight, max_weight)
+    first = None  # Newton's (W, done, iterations, evaluations)
+    if newton and K <= NEWTON_MAX_FEATURES:
+        first = _newton(mdp, mu, q0, w0, l2, tol, min(maxiter, NEWTON_MAX_ITER), max_weight,
+                        memory_budget)
+    if first is not None and first[1].all():
+        W, _, nit, nfev = first
+        return W, OptimizeResult(x=W.ravel(), success=True, nit=nit, nfev=nfev,
+                                 message="Newton: every gradient entry below tol")
+    rest = np.arange(B) if first is None else np.flatnonzero(~first[1])
+    n = len(rest)
+    mu_r, q0_r = mu[rest], q0[:, rest]
 
     def fun(x):
-        f, g = _dual_and_grad(mdp, x.reshape(B, K), mu, q0, l2, memory_budget)
+        f, g = _dual_and_grad(mdp, x.reshape(n, K), mu_r, q0_r, l2, memory_budget)
         return f, g.ravel()
 
     res = minimize(
         fun,
-        np.clip(w0.ravel(), -max_weight, max_weight),
+        w0[rest].ravel(),
         jac=True,
         method="L-BFGS-B",
-        bounds=[(-max_weight, max_weight)] * (B * K),
+        bounds=[(-max_weight, max_weight)] * (n * K),
         options={"gtol": tol, "ftol": 1e-15, "maxiter": maxiter, "maxcor": 20},
     )
-    return res.x.reshape(B, K), res
+    if first is None:
+        return res.x.reshape(B, K), res
+    W = first[0]
+    W[rest] = res.x.reshape(n, K)
+    res.x = W.ravel()
+    res.nit += first[2]
+    res.nfev += first[3]
+    return W, res
+
+
+#: ``solve_dual(newton=True)`` tries Newton's method when there are at most this many
+#: features, for at most this many steps; restarts it does not finish (a gradient off the
+#: Hessian's range: counts it cannot match; no decrease; the step limit) are solved by
+#: L-BFGS-B from their start.
+NEWTON_MAX_FEATURES = 32
+NEWTON_MAX_ITER = 50
+
+
+def _newton(mdp: MDP, mu, q0, W, l2, tol, maxiter, max_weight, memory_budget):
+    """Projected Newton on each restart's dual (:func:`irl._kernels.newton_dual_ell`):
+    ``(W, done [B], iterations, evaluations)``, or ``None`` without the compiled path."""
+    arrays = dual_arrays(mdp, memory_budget)
+    if arrays is None:
+        return None
+    W, done, nit, nfev = _kernels.newton_dual_ell(
+        *arrays, np.ascontiguousarray(W), np.ascontiguousarray(mu), np.ascontiguousarray(q0),
+        mdp.horizon, float(l2), float(tol), float(max_weight), int(maxiter), NEWTON_HALVINGS,
+    )  # fmt: skip
+    return W, done, int(nit.max(initial=0)), int(nfev.sum())
+
+
+#: Step halvings of each Newton line search before a restart is handed to L-BFGS-B.
+NEWTON_HALVINGS = 30
 
 
 def maxent_irl(
@@ -155,6 +221,7 @@ def maxent_irl(
     max_weight: float = MAX_WEIGHT,
     cv_seed: int = 0,
     memory_budget=None,
+    discount: float | None = None,
 ) -> IRLResult:
     """Maximum causal entropy IRL from (partially) observed trajectories.
 
@@ -183,6 +250,10 @@ def maxent_irl(
         Box bound on each weight (see :data:`MAX_WEIGHT`).
     memory_budget : int, optional
         Bytes of working memory for the model expectation (see :func:`irl.posterior`).
+    discount : float in [0, 1), optional
+        Fit the stationary soft policy of the ``discount``-ed infinite-horizon MDP instead of
+        the finite-horizon one (:mod:`irl.stationary`): maximum likelihood of the steps whose
+        state and action are both observed (others are ignored); ``visible`` must be None.
 
     Returns
     -------
@@ -195,9 +266,28 @@ def maxent_irl(
     max_weight = check_finite_float("max_weight", max_weight, low=0.0, strict=True)
     check_memory_budget(memory_budget)
     check_reward_range(mdp, max_weight)
+    if discount is not None:
+        discount = check_discount(discount)
+        if visible is not None:
+            raise ValueError("visible is not supported with discount (the stationary model "
+                             "fits the observed steps' likelihood)")
     if l2 != "cv":  # identical trajectories: one weighted row (the folds of cv need all)
         trajectories = as_observations(mdp, trajectories, collapse=True)
     obs = check_demonstrations(mdp, trajectories)
+    if discount is not None:
+        w0 = np.zeros(mdp.n_features) if init is None else check_weights(mdp, init)
+        if l2 == "cv":
+            def fit_s(train, lam):
+                return maxent_irl(mdp, train, init=w0, l2=lam, tol=tol, maxiter=maxiter,
+                                  max_weight=max_weight, discount=discount).weights
+
+            l2, _ = cv_l2(fit_s, mdp, obs, seed=cv_seed, discount=discount)
+        counts = observed_counts(mdp, obs)
+        W, res = fit_counts(mdp, counts[..., None], w0[None], discount, l2=l2, tol=tol,
+                            maxiter=maxiter, max_weight=max_weight)
+        mu = counts.reshape(-1) @ mdp.features_flat
+        return IRLResult(W[0], bool(res.success), str(res.message), int(res.nit), mu,
+                         l2=float(l2))
     learn = masked_mdp(mdp, visible)
     mu = observed_feature_counts(learn, obs)
     q0 = empirical_initial(mdp, obs)

@@ -68,20 +68,21 @@ _ELL_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _ell(M: sp.csr_matrix):
-    """``(idx int32, dat float64, W)``: ``M`` in the slot-major ELL form of
-    :func:`irl._kernels.ell_product`, or ``None`` when that pads too much."""
+    """``(idx uint32 [n, W], dat float64 [n, W])``: ``M`` with every row padded to the
+    longest (padding: column 0, weight 0), the form of :func:`irl._kernels.soft_backward_ell`,
+    or ``None`` when that pads too much."""
     n = M.shape[0]
     counts = np.diff(M.indptr)
     W = int(counts.max()) if n else 0
-    if W == 0 or W * n > ELL_PADDING_LIMIT * M.nnz or M.shape[1] >= 2**31:
+    if W == 0 or W * n > ELL_PADDING_LIMIT * M.nnz or M.shape[1] >= 2**32:
         return None
     slot = np.arange(M.nnz) - np.repeat(M.indptr[:-1], counts)
     rows = np.repeat(np.arange(n), counts)
-    idx = np.zeros((W, n), dtype=np.int32)
-    dat = np.zeros((W, n))
-    idx[slot, rows] = M.indices
-    dat[slot, rows] = M.data
-    return idx.ravel(), dat.ravel(), W
+    idx = np.zeros((n, W), dtype=np.uint32)
+    dat = np.zeros((n, W))
+    idx[rows, slot] = M.indices
+    dat[rows, slot] = M.data
+    return idx, dat
 
 
 def ell_arrays(mdp: MDP):
@@ -115,10 +116,17 @@ def _soft_kernel(mdp: MDP, rewards: np.ndarray, want_log: bool):
     H, A, S = mdp.horizon, mdp.n_actions, mdp.n_states
     ell = ell_arrays(mdp) if rewards.ndim == 2 else None
     if ell is not None:
-        (idx, dat, W), _, applicable = ell
+        (idx, dat), _, applicable = ell
         r = np.ascontiguousarray(rewards.reshape(-1), dtype=float)
-        pi, log_pi, V = _kernels.soft_backward1(idx, dat, W, r, applicable, S, H, want_log)
-        return pi.reshape(H, A, S), log_pi.reshape(H, A, S) if want_log else None, V
+        # allocated by numpy, which asks the OS for transparent huge pages on large arrays
+        # (fewer page faults than numba's allocator, where the OS grants them)
+        pi = np.empty((H, A, S))
+        log_pi = np.empty((H, A, S) if want_log else (0, A * S))
+        V = np.empty((H + 1, S))
+        _kernels.soft_backward_ell(
+            idx, dat, r, applicable, pi.reshape(H, A * S), log_pi.reshape(-1, A * S), V, want_log
+        )
+        return pi, log_pi if want_log else None, V
     r = np.ascontiguousarray(rewards.reshape(A, S, -1), dtype=float)
     indptr, indices, data, applicable = mdp.csr_arrays()
     pi, log_pi, V = _kernels.soft_backward(indptr, indices, data, r, applicable, H, want_log)
@@ -167,7 +175,7 @@ def forward_occupancy(mdp: MDP, policy: np.ndarray, initial: np.ndarray) -> np.n
         H, A, S = policy.shape
         pi = np.ascontiguousarray(policy.reshape(H, A * S), dtype=float)
         d0 = np.ascontiguousarray(initial, dtype=float)
-        return _kernels.forward_occupancy1(*ell[1], pi, d0).reshape(A, S)
+        return _kernels.forward_ell(*ell[1], pi, d0).reshape(A, S)
     if compiled(mdp):
         shape = policy.shape[1:]
         H, A, S = policy.shape[:3]
@@ -213,13 +221,51 @@ def soft_values(mdp: MDP, weights) -> np.ndarray:
     return soft_backward(mdp, rewards(mdp, w))[1]
 
 
+def dual_arrays(mdp: MDP, memory_budget=None):
+    """``(idx, dat, idx_t, dat_t, F, applicable)`` for the MaxEnt dual's kernels
+    (:func:`irl._kernels.soft_dual_ell`, :func:`irl._kernels.newton_dual_ell`), which keep one
+    restart's policy ``[H, A, S]``; ``None`` where the transitions have no ELL form or that
+    policy exceeds ``memory_budget`` bytes."""
+    ell = ell_arrays(mdp) if compiled(mdp) else None
+    if ell is None or 8 * mdp.horizon * mdp.n_actions * mdp.n_states > check_memory_budget(
+        memory_budget
+    ):
+        return None
+    (idx, dat), (idx_t, dat_t), applicable = ell
+    return idx, dat, idx_t, dat_t, mdp.features_flat, applicable
+
+
+def dual_terms(mdp: MDP, weights: np.ndarray, initial: np.ndarray, hessian: bool = False,
+               memory_budget=None):
+    """``(value [B], mu [B, K], jac [B, K, K] or None)`` for a batch ``weights [B, K]`` from
+    ``initial [S, B]`` in one compiled call: ``value = initial . V_0``, the soft policy's
+    feature counts ``mu`` and, with ``hessian``, ``d mu / d w`` (the Hessian of the MaxEnt
+    dual, :func:`irl._kernels.soft_dual_ell`). ``None`` where :func:`dual_arrays` is (then
+    use :func:`soft_solution`). Unvalidated."""
+    arrays = dual_arrays(mdp, memory_budget)
+    if arrays is None:
+        return None
+    W = np.ascontiguousarray(weights, dtype=float)
+    q0 = np.ascontiguousarray(initial, dtype=float)
+    value, mu, jac = _kernels.soft_dual_ell(*arrays, W, q0, mdp.horizon, hessian)
+    return value, mu, jac if hessian else None
+
+
 def soft_solution(mdp: MDP, weights: np.ndarray, initial: np.ndarray, memory_budget=None):
     """Soft values ``V [H+1, S, ...]`` and the soft policy's feature counts from ``initial``.
 
     ``weights`` ``[K]`` (``initial`` ``[S]``) or a batch ``[B, K]`` (``initial`` ``[S, B]``);
-    the counts are ``[K]`` or ``[B, K]``. A batch is planned in chunks of restarts whose
-    policies fit ``memory_budget`` bytes. Unvalidated: the public functions check first.
+    the counts are ``[K]`` or ``[B, K]``. Where the transitions have an ELL form, a batch is
+    planned restart by restart (``emirl bench irl`` compares this with the batched CSR
+    kernels), and a policy larger than ``memory_budget`` bytes is not stored: only ``V`` is,
+    and the forward pass rebuilds the policy. Otherwise a batch is planned in chunks of
+    restarts whose policies fit ``memory_budget``. Unvalidated: the public functions check
+    first.
     """
+    if np.ndim(weights) == 2 and compiled(mdp) and ell_arrays(mdp) is not None:
+        initial = np.asarray(initial)
+        parts = [soft_solution(mdp, w, initial[:, b], memory_budget) for b, w in enumerate(weights)]
+        return np.stack([p[0] for p in parts], axis=-1), np.stack([p[1] for p in parts])
     if np.ndim(weights) == 2:
         per_restart = 8 * 3 * mdp.horizon * mdp.n_actions * mdp.n_states
         step = max(1, check_memory_budget(memory_budget) // per_restart)
@@ -232,7 +278,18 @@ def soft_solution(mdp: MDP, weights: np.ndarray, initial: np.ndarray, memory_bud
                 np.concatenate([p[0] for p in parts], axis=-1),
                 np.concatenate([p[1] for p in parts], axis=0),
             )
-    pi, V = soft_backward_probs(mdp, rewards(mdp, weights))
+    r = rewards(mdp, weights)
+    ell = ell_arrays(mdp) if compiled(mdp) and r.ndim == 2 else None
+    if ell is not None and 8 * r.size * mdp.horizon > check_memory_budget(memory_budget):
+        # the [H, A, S] policy alone exceeds the budget: keep only V [H+1, S] and rebuild the
+        # policy step by step in the forward pass (one more gather and exp per entry)
+        (idx, dat), (idx_t, dat_t), applicable = ell
+        V = np.empty((mdp.horizon + 1, mdp.n_states))
+        r = np.ascontiguousarray(r.reshape(-1), dtype=float)
+        d0 = np.ascontiguousarray(initial, dtype=float)
+        occ = _kernels.soft_pass_ell(idx, dat, idx_t, dat_t, r, applicable, d0, V)
+        return V, feature_counts(mdp, occ.reshape(r.size // mdp.n_states, mdp.n_states))
+    pi, V = soft_backward_probs(mdp, r)
     return V, feature_counts(mdp, forward_occupancy(mdp, pi, initial))
 
 

@@ -20,6 +20,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from . import stationary
 from .inference import posterior
 from .mdp import MDP
 from .trajectory import Observations, as_observations
@@ -53,6 +54,7 @@ def cv_l2(
     folds: int = FOLDS,
     seed: int = 0,
     rule: str = "1se",
+    discount: float | None = None,
 ) -> tuple[float, np.ndarray]:
     """The ridge of ``grid`` with the best K-fold held-out observed-data log-likelihood.
 
@@ -60,7 +62,8 @@ def cv_l2(
     they are scored on the held-out fold with ``mdp``'s soft policy. Returns the chosen
     ridge and the held-out log-likelihood of every ridge (summed over folds).
     ``folds`` is capped at the number of trajectories; at least 2 are needed. ``rule``:
-    ``"1se"`` or ``"max"`` (module docstring).
+    ``"1se"`` or ``"max"`` (module docstring). With ``discount`` the held-out data are scored
+    with the stationary soft policy of the discounted MDP (:mod:`irl.stationary`).
     """
     if rule not in RULES:
         raise ValueError(f"rule must be one of {RULES}, got {rule!r}")
@@ -79,7 +82,12 @@ def cv_l2(
         train = subset(obs, np.setdiff1d(np.arange(n), held))
         test = subset(obs, held)
         for i, lam in enumerate(grid):
-            ll[i, held] = posterior(mdp, fit(train, float(lam)), test).log_likelihood
+            w = fit(train, float(lam))
+            if discount is None:
+                ll[i, held] = posterior(mdp, w, test).log_likelihood
+            else:
+                post = stationary.posterior(mdp, w[None], test, discount)
+                ll[i, held] = post.log_likelihood[:, 0]
     scores = ll.sum(axis=1)
     order = np.argsort(grid, kind="stable")
     best = order[np.argmax(scores[order])]  # first maximum in increasing ridge

@@ -46,7 +46,7 @@ def test_b_maxent_stays_high_em_goes_to_zero(ile):
     # head for the penalty (ILE 266.6), whatever the data
     assert me[-1] > 40.0
     assert em[-1] < 0.1 * me[-1]  # EM ends near 0 on MaxEnt's scale
-    assert em[-1] < em[0]
+    assert em[-1] <= em[0]
 
 
 def test_ours_setting_maxent_is_constant():

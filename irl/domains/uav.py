@@ -64,6 +64,9 @@ Settings (``setting=``)
     uniform over all 11 sectors (a trajectory that starts in an absorbing sector stays there,
     the authors' padding), and the ILE is the discounted one from a uniform start
     (``irl.ile(..., discount=0.95, start="uniform")``). :class:`Setting` holds these choices.
+    A learner that knows the setting models this expert with the stationary soft policy of the
+    same discounted MDP (``hidden_data_em(..., discount=Setting.discount)``, :mod:`irl.stationary`),
+    as ``emirl uav`` does by default.
 """
 
 from __future__ import annotations
