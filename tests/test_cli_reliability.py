@@ -91,6 +91,12 @@ NUMBERS = [
 
 
 @pytest.mark.parametrize(("argv", "option"), NUMBERS)
+
+def _default_sigint():
+    """In the child: Ctrl-C as on a terminal. A shell's background job (``cmd &``) starts with
+    SIGINT ignored, which Python then keeps ignoring (no KeyboardInterrupt at all)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
 def test_bad_numbers_exit_2_naming_the_option(argv, option, capsys):
     _assert_names(_error(argv, capsys), argv, option)
 
@@ -319,7 +325,8 @@ def test_ctrl_c_stops_the_command_and_its_workers(command, tmp_path):
     cmd = [sys.executable, "-m", "experiments.cli", command, "--workers", "2", "--no-progress",
            *E2E[command]]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=env, start_new_session=True, cwd=tmp_path)
+                            env=env, start_new_session=True, cwd=tmp_path,
+                            preexec_fn=_default_sigint)
     try:
         if command == "table1":
             assert "drop rates" in proc.stdout.readline()  # printed just before the seeds start
@@ -332,6 +339,7 @@ def test_ctrl_c_stops_the_command_and_its_workers(command, tmp_path):
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()  # reaped here, not in a later test's warnings
     print(f"{command} --workers 2 exited {took:.2f} s after Ctrl-C")
     assert proc.returncode == 130
     assert err.splitlines() == [f"emirl {command}: interrupted"], err

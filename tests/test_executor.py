@@ -31,6 +31,12 @@ def fail_on_three(x):
 
 
 @pytest.mark.parametrize("workers", [1, 2, 64])
+
+def _default_sigint():
+    """In the child: Ctrl-C as on a terminal. A shell's background job (``cmd &``) starts with
+    SIGINT ignored, which Python then keeps ignoring (no KeyboardInterrupt at all)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
 def test_results_come_back_in_job_order(workers):
     assert map_jobs(slow_square, range(7), "processes", workers) == [x * x for x in range(7)]
 
@@ -77,7 +83,7 @@ def test_ctrl_c_stops_the_workers_without_waiting_for_their_jobs():
             print("interrupted", flush=True)
     """)
     p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True,
-                         start_new_session=True)
+                         start_new_session=True, preexec_fn=_default_sigint)
     assert p.stdout.readline().strip() == "start"
     time.sleep(1.0)  # the workers are sleeping in their jobs
     os.killpg(p.pid, signal.SIGINT)
