@@ -17,6 +17,12 @@ import pytest
 from experiments.cli import BENCHMARKS, SUBCOMMANDS, build_parser, main
 from experiments.io import write_json
 
+
+def _default_sigint():
+    """In the child: Ctrl-C as on a terminal. A shell's background job (``cmd &``) starts with
+    SIGINT ignored, which Python then keeps ignoring (no KeyboardInterrupt at all)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
 COMMANDS = [[name] for name in SUBCOMMANDS] + [["bench", name] for name in BENCHMARKS]
 
 
@@ -91,12 +97,6 @@ NUMBERS = [
 
 
 @pytest.mark.parametrize(("argv", "option"), NUMBERS)
-
-def _default_sigint():
-    """In the child: Ctrl-C as on a terminal. A shell's background job (``cmd &``) starts with
-    SIGINT ignored, which Python then keeps ignoring (no KeyboardInterrupt at all)."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
 def test_bad_numbers_exit_2_naming_the_option(argv, option, capsys):
     _assert_names(_error(argv, capsys), argv, option)
 

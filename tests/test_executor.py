@@ -15,6 +15,12 @@ from experiments import executor
 from experiments.executor import local_workers, map_jobs
 
 
+def _default_sigint():
+    """In the child: Ctrl-C as on a terminal. A shell's background job (``cmd &``) starts with
+    SIGINT ignored, which Python then keeps ignoring (no KeyboardInterrupt at all)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def square(x):
     return x * x
 
@@ -31,12 +37,6 @@ def fail_on_three(x):
 
 
 @pytest.mark.parametrize("workers", [1, 2, 64])
-
-def _default_sigint():
-    """In the child: Ctrl-C as on a terminal. A shell's background job (``cmd &``) starts with
-    SIGINT ignored, which Python then keeps ignoring (no KeyboardInterrupt at all)."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
 def test_results_come_back_in_job_order(workers):
     assert map_jobs(slow_square, range(7), "processes", workers) == [x * x for x in range(7)]
 
