@@ -35,6 +35,7 @@ import scipy.sparse.linalg as spla
 from scipy.optimize import minimize
 
 from .discounted import check_discount, policy_transition
+from .inference import posterior_from_log_policy
 from .mdp import MDP
 from .planning import rewards
 
@@ -89,9 +90,11 @@ def _q(mdp: MDP, r: np.ndarray, g: float, V: np.ndarray) -> np.ndarray:
     return Q
 
 
-def soft_fixed_point(mdp: MDP, r: np.ndarray, discount: float, V0: np.ndarray | None = None):
-    """Soft values ``V [S, B]``, log-policy ``[A, S, B]`` and the systems ``I - g P_pi`` for
-    action-major rewards ``r [A, S, B]`` (Newton, i.e. soft policy iteration, from ``V0``)."""
+def soft_fixed_point(mdp: MDP, r: np.ndarray, discount: float, V0: np.ndarray | None = None,
+                     systems: bool = True):
+    """Soft values ``V [S, B]``, log-policy ``[A, S, B]`` and the systems ``I - g P_pi`` (None
+    with ``systems=False``: only the gradient needs them) for action-major rewards
+    ``r [A, S, B]`` (Newton, i.e. soft policy iteration, from ``V0``)."""
     g = discount
     V = np.zeros(r.shape[1:]) if V0 is None else np.array(V0, dtype=float)
     for _ in range(_MAX_NEWTON):
@@ -106,7 +109,7 @@ def soft_fixed_point(mdp: MDP, r: np.ndarray, discount: float, V0: np.ndarray | 
     Q = _q(mdp, r, g, V)
     L = _logsumexp_actions(Q)
     log_pi = Q - L
-    return L, log_pi, _Systems(mdp, np.exp(log_pi), g)
+    return L, log_pi, _Systems(mdp, np.exp(log_pi), g) if systems else None
 
 
 def stationary_log_policy(mdp: MDP, weights, discount: float) -> np.ndarray:
@@ -114,7 +117,7 @@ def stationary_log_policy(mdp: MDP, weights, discount: float) -> np.ndarray:
     fixed point (module docstring); ``-inf`` at inapplicable actions."""
     g = check_discount(discount)
     W = np.atleast_2d(np.asarray(weights, dtype=float))
-    log_pi = soft_fixed_point(mdp, rewards(mdp, W), g)[1]
+    log_pi = soft_fixed_point(mdp, rewards(mdp, W), g, systems=False)[1]
     return log_pi[..., 0] if np.ndim(weights) == 1 else log_pi
 
 
@@ -175,8 +178,6 @@ def fit_observed(mdp: MDP, obs, W0, discount: float, l2: float = 0.0, tol: float
     identity): ``sum_{s,a} n(s, a) d log pi(a|s)`` with ``n`` the E-step's counts, so every
     evaluation is one exact E-step; the stationary points are EM's fixed points.
     """
-    from .inference import posterior_from_log_policy
-
     g = check_discount(discount)
     W0 = np.atleast_2d(np.asarray(W0, dtype=float))
     B, K = W0.shape
@@ -203,8 +204,6 @@ def _over_horizon(mdp: MDP, log_pi: np.ndarray) -> np.ndarray:
 def posterior(mdp: MDP, weights, obs, discount: float, memory_budget=None):
     """The E-step under the stationary policy (:class:`irl.inference.Posterior`), weights
     ``[B, K]``."""
-    from .inference import posterior_from_log_policy
-
     log_pi = stationary_log_policy(mdp, np.atleast_2d(weights), discount)
     return posterior_from_log_policy(mdp, _over_horizon(mdp, log_pi), obs, memory_budget)
 
