@@ -20,7 +20,8 @@ Servos (models/pincher/README.md, "Servos"): the physics holds each AX-12A's spe
 motor line (ctrl = speed command clamped to 6.18 rad/s; a drive bounded by the stall torque
 1.5 N m that the constraint solver finds in the same step as limits and contacts; the joints'
 damping is the back-EMF 1.5 N m / 6.18 rad/s); this module runs the servo firmware's
-position loop every physics step: goal positions quantised to the goal register's 0.29 deg,
+position loop every physics step (:func:`servo_speed`): goal positions quantised to the goal
+register's 0.29 deg and held within the CW / CCW angle-limit registers (:func:`angle_limits`),
 ``ctrl = goal velocity + servo_gain (goal - q)``. The gripper closes on
 the ball until its torque limit stalls it: the squeeze is the torque-limit register
 (:func:`squeeze`), lower for the gentle grasp.
@@ -67,6 +68,13 @@ _MIN_JERK_PEAK = 1.875
 POSITION_STEP = np.deg2rad(300.0) / 1024
 #: AX-12A torque-limit register full scale (0..1023 of the stall torque)
 TORQUE_REGISTER_MAX = 1023
+#: AX-12A no-load speed, 59 rpm at 12 V (ROBOTIS e-manual; the arm actuators' ctrlrange)
+NO_LOAD_SPEED = 6.18
+#: AX-12A moving-speed register step in joint mode, 0.111 rpm (ROBOTIS e-manual; 0 = no limit)
+MOVING_SPEED_STEP = 0.111 * 2 * np.pi / 60
+#: AX-12A compliance slope, default register value 32 (ROBOTIS e-manual, control table): the
+#: position error over which the motor's output ramps up to full, in goal-register steps
+COMPLIANCE_SLOPE = 32 * POSITION_STEP
 
 
 @dataclass(frozen=True)
@@ -121,7 +129,9 @@ class SimConfig:
     crank: float = 0.0078  # m, gripper horn radius (slider-crank)
     torque_default: int = 204  # torque-limit register, default grasp: 1/5 of stall
     torque_gentle: int = 8  # torque-limit register, gentle grasp: half the visible-dent force
-    servo_gain: float = 50.0  # 1/s, firmware position loop: velocity per rad of error
+    # 1/s, firmware position loop: speed per rad of error = no-load speed / compliance slope
+    # (the motor's output ramps to full over the slope, 32 steps = 9.4 deg): 37.8/s
+    servo_gain: float = NO_LOAD_SPEED / COMPLIANCE_SLOPE
     moving_speed: float = 3.09  # rad/s, the speed the primitives plan with (half no-load)
     # clay (README "Clay")
     yield_stress: float = 5.0e4  # Pa, plasticine at room temperature
@@ -235,6 +245,41 @@ def quantise(q: np.ndarray) -> np.ndarray:
     return np.round(np.asarray(q, dtype=float) / POSITION_STEP) * POSITION_STEP
 
 
+def angle_limits(model: mujoco.MjModel, joints) -> np.ndarray:
+    """The CW / CCW angle-limit registers of the servos turning ``joints`` (ids), as angles
+    ``[n, 2]`` (rad): each joint's range rounded inward to whole goal-register steps, so that
+    no goal lies past the joint's stop (models/pincher/README.md, "Servos")."""
+    lo, hi = np.asarray(model.jnt_range[np.asarray(joints, dtype=int)], dtype=float).T
+    return np.stack([np.ceil(lo / POSITION_STEP - 1e-9), np.floor(hi / POSITION_STEP + 1e-9)],
+                    axis=1) * POSITION_STEP
+
+
+def goal_register(goal: np.ndarray, limits: np.ndarray) -> np.ndarray:
+    """What the goal-position register holds for commanded goals (rad): quantised to its 0.29
+    deg steps and held within the CW / CCW angle limits ``limits [n, 2]`` (the e-manual: the
+    angle limits are the minimum and maximum goal position)."""
+    limits = np.asarray(limits, dtype=float)
+    if limits.ndim < 1 or limits.shape[-1] != 2 or np.any(limits[..., 0] > limits[..., 1]):
+        raise ValueError(f"limits must be [n, 2] rows of (CW, CCW) with CW <= CCW, got "
+                         f"{limits!r}")
+    return np.clip(quantise(goal), limits[..., 0], limits[..., 1])
+
+
+def servo_speed(goal: np.ndarray, q: np.ndarray, limits: np.ndarray,
+                gain: float = NO_LOAD_SPEED / COMPLIANCE_SLOPE, moving_speed=np.inf,
+                goal_velocity=0.0) -> np.ndarray:
+    """The AX-12A firmware's position loop: the speed command (the model's arm ``ctrl``,
+    rad/s) for goal positions ``goal`` at joint angles ``q``. The goal as the register holds
+    it (:func:`goal_register`), then ``goal_velocity + gain (goal - q)`` bounded by the
+    moving-speed register ``moving_speed`` (rad/s); the physics bounds it by the no-load
+    speed. The loop reads the joint angle: the drive has no restoring force of its own."""
+    moving_speed = np.asarray(moving_speed, dtype=float)
+    if np.any(~(moving_speed >= 0)):
+        raise ValueError(f"moving_speed must be >= 0 (rad/s), got {moving_speed!r}")
+    u = goal_velocity + gain * (goal_register(goal, limits) - np.asarray(q, dtype=float))
+    return np.clip(u, -moving_speed, moving_speed)
+
+
 class PincherSim:
     """The simulated Pincher and one active ball (ball 0 of the scene)."""
 
@@ -260,6 +305,10 @@ class PincherSim:
         self._arm_act = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR,
                                                     f"{ROBOT}/{j}") for j in ik.JOINT_NAMES])
         self._arm_q = np.asarray(s.arm_qpos, dtype=int)
+        #: the arm servos' CW / CCW angle-limit registers [4, 2] (rad; :func:`angle_limits`)
+        self.angle_limits = angle_limits(m, [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT,
+                                                               f"{ROBOT}/{j}")
+                                             for j in ik.JOINT_NAMES])
         self._tendon = int(m.actuator_trnid[self._grip, 0])
         self._grip_act = int(m.actuator_actadr[self._grip])
         self._ball_q = int(s.ball_qpos[0])
@@ -535,7 +584,7 @@ class PincherSim:
         s, ds = s[:, None], ds[:, None] / (n * self._dt)
         q_from = self._q_cmd
         offset = self.params.servo_offset
-        arm = quantise(q_from + s * (q_to - q_from)) + offset
+        arm = goal_register(q_from + s * (q_to - q_from), self.angle_limits) + offset
         arm_v = ds * (q_to - q_from)
         if gripper_profile == "min_jerk":
             gs, gv = s[:, 0], ds[:, 0]
@@ -635,7 +684,8 @@ class PincherSim:
         """Hold the servos at their goals until the ball rests (or falls off the table, or
         ``settle_max`` passes)."""
         n = int(self.config.settle_max / self._dt)
-        arm = np.broadcast_to(quantise(self._q_cmd) + self.params.servo_offset, (n, 4))
+        arm = np.broadcast_to(goal_register(self._q_cmd, self.angle_limits)
+                              + self.params.servo_offset, (n, 4))
         zeros = np.zeros((n, 4))
         self._step_goals(arm, zeros, np.full(n, self._g_cmd), zeros[:, 0], settle=True)
 
