@@ -4,11 +4,11 @@
 
 * one soft backward plus one forward (occupancy) pass, ``H = 100``, on square gridworlds
   with 4 actions: ours (compiled kernels over sparse transitions, the policy stored between
-  the passes, or rebuilt in the forward pass from the stored values), our numpy recursion
-  on the same sparse matrix, and the textbook dense implementation (``[S, A]`` layout, dense
-  einsum) where its ``[S, A, S]`` array fits in memory; and a profile of ours (bytes and
-  work per pass, against the bandwidth and the kernels' loop throughput measured in the
-  run);
+  the passes, or rebuilt in the forward pass from the stored values) in one thread and in
+  ``--threads`` threads, our numpy recursion on the same sparse matrix, and the textbook
+  dense implementation (``[S, A]`` layout, dense einsum) where its ``[S, A, S]`` array fits
+  in memory; and a profile of ours (bytes and work per pass, against the bandwidth and the
+  kernels' loop throughput measured in the run, in one thread and in ``--threads``);
 * the model expectation of 10 restarts, one at a time (ELL) against the batched CSR kernels;
 * one E-step (:func:`irl.posterior`) over 50 trajectories with every other step hidden:
   ours beside the textbook scaled forward-backward over the whole chain (numpy, sparse);
@@ -31,8 +31,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from experiments import options
-from irl import MDP, Trajectory, _kernels, posterior
+from irl import MDP, Trajectory, _kernels, planning, posterior
 from irl.planning import (
+    _in_threads,
     forward_occupancy,
     forward_occupancy_numpy,
     rewards,
@@ -100,6 +101,38 @@ def best_time(fn, repeat: int = 5, budget: float = 10.0) -> float:
         if time.perf_counter() - start > budget:
             break
     return min(times)
+
+
+def interleaved(fns: dict, repeat: int = 20, budget: float = 10.0) -> dict:
+    """Best wall-clock time of each ``fns[name]()``, the calls taking turns (so that what
+    else runs on the machine weighs on all of them alike); up to ``repeat`` rounds."""
+    times: dict = {k: [] for k in fns}
+    start = time.perf_counter()
+    for _ in range(repeat):
+        for k, fn in fns.items():
+            t = time.perf_counter()
+            fn()
+            times[k].append(time.perf_counter() - t)
+        if time.perf_counter() - start > budget:
+            break
+    return {k: min(v) for k, v in times.items()}
+
+
+def with_threads(n: int, fn, *, always: bool = False):
+    """``fn`` run with :func:`irl.planning.set_threads` ``(n)``; with ``always``, threads
+    also below the crossover (:data:`irl.planning.THREADS_MIN_ENTRIES`)."""
+
+    def run():
+        previous, low = planning.set_threads(n), planning.THREADS_MIN_ENTRIES  # restored below
+        if always:
+            planning.THREADS_MIN_ENTRIES = 0
+        try:
+            return fn()
+        finally:
+            planning.set_threads(previous)
+            planning.THREADS_MIN_ENTRIES = low
+
+    return run
 
 
 @_kernels._compiled()  # cached on disk where a cache directory is writable
@@ -182,23 +215,33 @@ def half_hidden(mdp: MDP, n: int, seed: int = 0) -> list[Trajectory]:
     return out
 
 
-def _stream_bandwidth(n_bytes: int) -> float:
-    """Bytes per second of the faster of numpy's ``a + b`` (two reads, one write) and
-    ``a.sum()`` (one read) over arrays of ``n_bytes`` in all."""
-    rng = np.random.default_rng(0)
+@_kernels._compiled()
+def _add_loop(a, b, c, lo, hi, reps):  # pragma: no cover - compiled
+    x, y, z = a[lo:hi], b[lo:hi], c[lo:hi]  # slices: one alias check, then vector loads
+    for _ in range(reps):
+        for i in range(x.shape[0]):
+            z[i] = x[i] + y[i]
+
+
+def _stream_bandwidth(n_bytes: int, threads: int = 1) -> float:
+    """Bytes per second of ``c = a + b`` (two reads, one write, compiled) over arrays of
+    ``n_bytes`` in all, repeated, each of ``threads`` threads on its own equal part at once;
+    best wall-clock time."""
     n = max(n_bytes // 24, 1 << 12)
-    a, b, c = rng.random(n), rng.random(n), np.empty(n)
-    add = 3 * 8 * n / best_time(lambda: np.add(a, b, out=c), 20)
-    m = max(n_bytes // 8, 1 << 12)
-    x = rng.random(m)
-    return max(add, 8 * m / best_time(x.sum, 20))
+    a, b, c = np.random.default_rng(0).random(n), np.ones(n), np.empty(n)
+    reps = max(1, (1 << 28) // n_bytes)  # about 256 MiB moved per measurement
+    _add_loop(a, b, c, 0, 1, 1)
+    run = lambda i: _add_loop(a, b, c, n * i // threads, n * (i + 1) // threads, reps)  # noqa
+    t = interleaved({"add": lambda: _in_threads(threads, run)}, 20)["add"]
+    return 24 * n * reps / t
 
 
-def roofline(mdp: MDP, measured: float) -> tuple[str, str]:
-    """What one pass (:func:`one_pass`) must cost on this machine, and what it moves and
-    computes: its bytes at the streaming bandwidth measured here (arrays of one step's
-    size), and its gathered multiply-adds and softmax entries at the throughput of the
-    kernels' own loops on cache-resident data; against ``measured`` (s)."""
+def roofline(mdp: MDP, measured: float, threads: int = 1) -> tuple[str, str]:
+    """What one pass (:func:`one_pass`) must cost on this machine in ``threads`` threads,
+    and what it moves and computes: its bytes at the streaming bandwidth measured here in
+    that many threads (arrays of one step's size), and its gathered multiply-adds and softmax
+    entries at the throughput of the kernels' own loops on cache-resident data, run in that
+    many threads at once; against ``measured`` (s)."""
     from irl.planning import ell_arrays
 
     ell = ell_arrays(mdp)
@@ -210,22 +253,28 @@ def roofline(mdp: MDP, measured: float) -> tuple[str, str]:
     # bytes per step: both tables (uint32 + float64 per slot); the policy written, then read;
     # the forward's [A*S] work arrays (x written, occupancy read and written)
     step = 12 * slots + 8 * A * S * (2 + 3)
-    bandwidth = _stream_bandwidth(step)
-    # the loops: one block of rows of each table, and one softmax block, in cache
+    bandwidth = _stream_bandwidth(step, threads)
+    # the loops: one block of rows of each table, and one softmax block, in cache; each
+    # thread its own rows and buffers, all at once (wall time over all threads' work)
     rng = np.random.default_rng(0)
-    reps = 100
+    reps = 1000  # milliseconds per measurement: beside them a thread's start is nothing
     x, xt = rng.random(S), rng.random(A * S)
     n, nt = min(A * S, 2048), min(S, 512)
-    base, out = np.zeros(n), np.empty(n)
-    _rows_loop(idx, dat, n, x, base, out, 1)
-    g = best_time(lambda: _rows_loop(idx, dat, n, x, base, out, reps), 30)
-    gt = best_time(lambda: _rows_loop(idx_t, dat_t, nt, xt, base, out, reps), 30)
-    gather = (g + gt) / (reps * (n * idx.shape[1] + nt * idx_t.shape[1]))
+    bufs = [(np.zeros(n), np.empty(n)) for _ in range(threads)]
+    _rows_loop(idx, dat, n, x, *bufs[0], 1)
+    rows = lambda i, ix, dx, k, v: _rows_loop(ix, dx, k, v, *bufs[i], reps)  # noqa: E731
+    t = interleaved({
+        "g": lambda: _in_threads(threads, lambda i: rows(i, idx, dat, n, x)),
+        "gt": lambda: _in_threads(threads, lambda i: rows(i, idx_t, dat_t, nt, xt)),
+    }, 30)  # fmt: skip
+    gather = (t["g"] + t["gt"]) / (threads * reps * (n * idx.shape[1] + nt * idx_t.shape[1]))
     k = min(S, _kernels.BLOCK)
-    q = -5 * rng.random(A * k)
-    pi, V, s1, s2 = np.empty(A * k), np.empty(k), np.empty(k), np.empty(k)
-    _softmax_loop(q, A, k, pi, V, s1, s2, 1)
-    soft = best_time(lambda: _softmax_loop(q, A, k, pi, V, s1, s2, reps), 30) / (reps * A * k)
+    work = [(-5 * rng.random(A * k), np.empty(A * k)) + tuple(np.empty(k) for _ in range(3))
+            for _ in range(threads)]  # fmt: skip
+    _softmax_loop(work[0][0], A, k, *work[0][1:], 1)
+    soft = interleaved({"s": lambda: _in_threads(
+        threads, lambda i: _softmax_loop(work[i][0], A, k, *work[i][1:], reps))}, 30)["s"]
+    soft /= threads * reps * A * k
     # the first touch of a fresh [H, A*S] policy (page faults), beyond writing it again
     fresh = best_time(lambda: np.empty((H, A * S)).fill(0.0), 3)
     buf = np.empty((H, A * S))
@@ -240,10 +289,11 @@ def roofline(mdp: MDP, measured: float) -> tuple[str, str]:
         f"{H * A * S / 1e6:.2f} M exps"
     )
     bounds = (
-        f"{bandwidth / 1e9:.1f} GB/s -> {t_mem * 1e3:.1f} ms; {gather * 1e9:.2f} ns per "
-        f"mult-add, {soft * 1e9:.2f} ns per softmax entry -> {t_cpu * 1e3:.1f} ms; fresh "
-        f"policy's page faults {max(fresh, 0) * 1e3:.1f} ms; bound {bound * 1e3:.1f} ms "
-        f"(all overlapped) to {none * 1e3:.1f} ms (none), measured {measured * 1e3:.1f} ms"
+        f"{threads} thread{'s' if threads > 1 else ''}: {bandwidth / 1e9:.1f} GB/s (a + b) -> "
+        f"{t_mem * 1e3:.1f} ms; {gather * 1e9:.2f} ns per mult-add, {soft * 1e9:.2f} ns per "
+        f"softmax entry -> {t_cpu * 1e3:.1f} ms; fresh policy's page faults "
+        f"{max(fresh, 0) * 1e3:.1f} ms; bound {bound * 1e3:.1f} ms (all overlapped) to "
+        f"{none * 1e3:.1f} ms (none), measured {measured * 1e3:.1f} ms"
     )
     return work, bounds
 
@@ -270,6 +320,11 @@ def add_arguments(parser) -> None:
     parser.add_argument(
         "--sorting-balls", type=options.integer(low=0), default=20_000,
         help="balls of the sorting EM (0 skips)",
+    )  # fmt: skip
+    threads = max(2, planning.get_threads())
+    parser.add_argument(
+        "--threads", type=positive, default=threads,
+        help=f"threads of the threaded columns (default {threads}; one-thread columns beside)",
     )  # fmt: skip
 
 
@@ -320,18 +375,31 @@ def run(args) -> int:
     if args.sorting_balls:  # first, while this process is small (the child starts as its copy)
         sorting = _child(_SORTING_EM.format(balls=args.sorting_balls))
     fmt = lambda t: f"{t * 1e3:10.2f}" if t is not None else f"{'-':>10}"  # noqa: E731
-    print(f"one soft backward + forward pass, 4 actions, H = {args.horizon}, K = 8 (best CPU time)")
+    N = args.threads
+    one = lambda fn: with_threads(1, fn)  # noqa: E731
+    many = lambda fn: with_threads(N, fn, always=True)  # noqa: E731
+    print(f"one soft backward + forward pass, 4 actions, H = {args.horizon}, K = 8")
     print("ours: the policy stored between the passes; rebuilt: only V stored, the forward")
-    print(f"pass rebuilds the policy; textbook: dense [S, A, S] einsum, up to {DENSE_LIMIT} states")
-    head = f"{'states':>8} {'ours ms':>10} {'rebuilt ms':>10} {'numpy ms':>10} {'textbook ms':>12}"
-    print(f"{head} {'textbook/ours':>14}")
+    print(f"pass rebuilds the policy; 1t / {N}t: in one thread / in {N} threads (best wall time,")
+    print("taking turns); numpy, textbook (dense [S, A, S] einsum, up to "
+          f"{DENSE_LIMIT} states): best CPU time")  # fmt: skip
+    print(f"*: at least {planning.THREADS_MIN_ENTRIES} policy entries per step, where the "
+          f"passes use {planning.get_threads()} threads by default (irl.planning.set_threads)")
+    head = (f"{'states':>8} {'ours 1t':>10} {f'ours {N}t':>10} {'rebuilt 1t':>10} "
+            f"{f'rebuilt {N}t':>11} {'numpy ms':>10} {'textbook ms':>12}")  # fmt: skip
+    print(f"{head} {'textbook/ours':>14} {f'1t/{N}t':>7}")
     lines = []
     for n in args.sizes:
         mdp = gridworld(n, args.horizon)
-        one_pass(mdp, w)  # compile (or load the cache) outside the timing
-        rebuilt_pass(mdp, w)
-        t_ours = best_time(lambda m=mdp: one_pass(m, w), 20)
-        t_rebuilt = best_time(lambda m=mdp: rebuilt_pass(m, w), 20)
+        fns = {
+            "ours": one(lambda m=mdp: one_pass(m, w)),
+            "ours_n": many(lambda m=mdp: one_pass(m, w)),
+            "rebuilt": one(lambda m=mdp: rebuilt_pass(m, w)),
+            "rebuilt_n": many(lambda m=mdp: rebuilt_pass(m, w)),
+        }
+        for fn in fns.values():  # compile (or load the cache) outside the timing
+            fn()
+        t = interleaved(fns, 20)
         t_np = best_time(lambda m=mdp: numpy_pass(m, w))
         t_ref = None
         if n <= DENSE_LIMIT:
@@ -340,29 +408,36 @@ def run(args) -> int:
             t_ref = best_time(
                 lambda m=dense, T=T: textbook_pass(T, m.features, w, m.initial, m.horizon)
             )
-        ratio = f"{t_ref / t_ours:13.1f}x" if t_ref else f"{'-':>14}"
-        times = f"{fmt(t_ours)} {fmt(t_rebuilt)} {fmt(t_np)} {fmt(t_ref):>12}"
-        print(f"{mdp.n_states:>8} {times} {ratio}")
-        work, bounds = roofline(mdp, t_ours)
-        lines.append(f"{mdp.n_states:>8}: {work}\n{'':>10}{bounds}")
-    print("\nprofile of ours: bytes and work per pass, and the time they need at the bandwidth")
-    print("and the loop throughput measured now: the larger of memory and compute time if they")
-    print("overlap fully, their sum (with the page faults) if not")
+        ratio = f"{t_ref / t['ours']:13.1f}x" if t_ref else f"{'-':>14}"
+        mark = "*" if mdp.n_actions * mdp.n_states >= planning.THREADS_MIN_ENTRIES else " "
+        times = (f"{fmt(t['ours'])} {fmt(t['ours_n'])} {fmt(t['rebuilt'])} "
+                 f"{fmt(t['rebuilt_n']):>11} {fmt(t_np)} {fmt(t_ref):>12}")  # fmt: skip
+        print(f"{mdp.n_states:>7}{mark} {times} {ratio} {t['ours'] / t['ours_n']:6.2f}x")
+        work, bounds = roofline(mdp, t["ours"])
+        bounds_n = roofline(mdp, t["ours_n"], N)[1]
+        lines.append(f"{mdp.n_states:>8}: {work}\n{'':>10}{bounds}\n{'':>10}{bounds_n}")
+    print("\nprofile of ours (stored policy): bytes and work per pass, and the time they need at")
+    print("the bandwidth and the loop throughput measured now, in one thread and in "
+          f"{N} at once:")
+    print("the larger of memory and compute time if they overlap fully, their sum (with the")
+    print("page faults) if not")
     print("\n".join(lines))
 
     B = 10
-    print(f"\nmodel expectation of {B} restarts (H = {args.horizon}): one at a time in the ELL")
-    print("kernels (what irl.planning.soft_solution runs) against the batched CSR kernels")
+    print(f"\nmodel expectation of {B} restarts (H = {args.horizon}), one thread: one at a time")
+    print("in the ELL kernels (what irl.planning.soft_solution runs) against the batched CSR "
+          "kernels")  # fmt: skip
     print(f"{'states':>8} {'one by one ms':>14} {'batched ms':>11} {'batched/one':>12}")
     rng = np.random.default_rng(1)
     for n in [s for s in args.sizes if s <= ESTEP_LIMIT]:
         mdp = gridworld(n, args.horizon)
         W = rng.normal(size=(B, 8))
         q0 = np.repeat(mdp.initial[:, None], B, axis=1)
-        batch_pass(mdp, W, q0, False)
-        batch_pass(mdp, W, q0, True)
-        t1 = best_time(lambda m=mdp, W=W, q0=q0: batch_pass(m, W, q0, False), 5)
-        tb = best_time(lambda m=mdp, W=W, q0=q0: batch_pass(m, W, q0, True), 5)
+        ell = one(lambda m=mdp, W=W, q0=q0: batch_pass(m, W, q0, False))
+        csr = one(lambda m=mdp, W=W, q0=q0: batch_pass(m, W, q0, True))
+        ell()
+        csr()
+        t1, tb = best_time(ell, 5), best_time(csr, 5)
         print(f"{mdp.n_states:>8} {t1 * 1e3:14.2f} {tb * 1e3:11.2f} {tb / t1:11.1f}x")
 
     H = args.estep_horizon
@@ -370,13 +445,18 @@ def run(args) -> int:
         f"\nE-step: {args.trajectories} trajectories, every other step hidden, H = {H} "
         f"(up to {ESTEP_LIMIT} states: the evidence arrays are dense [H+1, S, N])"
     )
-    print(f"{'states':>8} {'ours ms':>10} {'textbook ms':>12} {'textbook/ours':>14}")
+    print(f"(ours: one thread, best CPU time; ours {N}t: its passes in {N} threads above the "
+          "crossover, best wall time)")  # fmt: skip
+    print(f"{'states':>8} {'ours ms':>10} {f'ours {N}t':>10} {'textbook ms':>12} "
+          f"{'textbook/ours':>14}")  # fmt: skip
     for n in [s for s in args.sizes if s <= ESTEP_LIMIT]:
         mdp = gridworld(n, H)
         trajs = half_hidden(mdp, args.trajectories)
-        t = best_time(lambda m=mdp, tr=trajs: posterior(m, w, tr))
+        t = best_time(one(lambda m=mdp, tr=trajs: posterior(m, w, tr)))
+        t_n = interleaved({"n": with_threads(N, lambda m=mdp, tr=trajs: posterior(m, w, tr))},
+                          5)["n"]  # fmt: skip
         t_ref = best_time(lambda m=mdp, tr=trajs: textbook_estep(m, w, tr))
-        print(f"{mdp.n_states:>8} {fmt(t)} {fmt(t_ref):>12} {t_ref / t:13.1f}x")
+        print(f"{mdp.n_states:>8} {fmt(t)} {fmt(t_n)} {fmt(t_ref):>12} {t_ref / t:13.1f}x")
 
     if sorting:
         secs, iters, peak_kb = sorting

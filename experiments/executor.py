@@ -3,7 +3,8 @@
 :func:`map_jobs` is the one way ``uav``, ``table1``, ``calibrate`` and ``tables`` spread
 their independent, seeded jobs (``--executor`` / ``--workers``). Every job seeds itself from
 its own arguments, so the results are the same bit for bit on any executor and any number of
-workers; they come back in job order.
+workers; they come back in job order. A worker plans in one thread
+(:func:`irl.planning.set_threads`), since the workers already share the cores.
 
 - ``processes``: a local process pool of ``min(workers, cores, jobs)`` processes (one job or
   one worker runs in this process). Ctrl-C cancels the pending jobs, terminates the workers
@@ -74,14 +75,22 @@ def map_jobs(fn: Callable, jobs: Iterable, executor: str = "processes", workers:
         return _process_map(fn, jobs, n, bar.update)
 
 
-def _ignore_sigint() -> None:
+def _one_thread() -> None:
+    # a worker shares the cores with the others: its planning passes run in one thread
+    from irl.planning import set_threads
+
+    set_threads(1)
+
+
+def _worker_init() -> None:
     # Ctrl-C goes to the whole process group; the parent stops the workers itself
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _one_thread()
 
 
 def _process_map(fn: Callable, jobs: Sequence, n: int, tick: Callable) -> list:
     # fork: workers inherit the imports and the parent's environment (BLAS threads, MUJOCO_GL)
-    pool = ProcessPoolExecutor(n, mp_context=get_context("fork"), initializer=_ignore_sigint)
+    pool = ProcessPoolExecutor(n, mp_context=get_context("fork"), initializer=_worker_init)
     futures = {pool.submit(fn, job): i for i, job in enumerate(jobs)}
     out: list = [None] * len(jobs)
     try:
@@ -110,6 +119,7 @@ def _terminate(pool: ProcessPoolExecutor) -> None:
 
 
 def _call(fn: Callable, job):
+    _one_thread()  # a Ray worker, beside the others on its node
     return fn(job)
 
 

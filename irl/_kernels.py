@@ -7,12 +7,27 @@ log-sum-exp taken while in L1. A batch of restarts: CSR (rows
 ``a*S + s``) with the batch ``B`` innermost. They are compiled on first use and cached on disk
 (``cache=True``; numba falls back to compiling in memory when its cache directory is not
 writable, and ``NUMBA_CACHE_DIR`` moves it).
+
+The single-reward passes are cooperative: ``n_threads`` threads run the same call on the same
+arrays (they release the GIL), each with its number ``me``, and each block of states of each
+time step is computed by the one thread that claims it (:func:`_claim`) through atomic
+counters in ``sync`` (zeros, :func:`sync_words` long); a thread starts a step once
+every block of the previous one is finished. A block's arithmetic does not depend on which
+thread runs it, so the results are the same bit for bit with any number of threads; a thread
+that starts late, or is descheduled, only leaves more blocks to the others. No threading
+layer is involved (nothing to break in a forked process); :mod:`irl.planning` starts the
+threads.
 """
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 # "contract" lets LLVM fuse multiply-adds (round-off only; no assumption about inf or NaN)
 _OPTIONS = dict(nogil=True, fastmath={"contract"}, error_model="numpy")
@@ -30,6 +45,124 @@ def _compiled(inline: bool = False):
             return njit(cache=False, **options)(fn)
 
     return wrap
+
+
+@intrinsic
+def _atomic_add(typingctx, arr, i, v):
+    """``arr[i] += v`` as one atomic read-modify-write (sequentially consistent) on an
+    ``int64`` array; returns the old value."""
+    sig = types.int64(arr, i, v)
+
+    def codegen(context, builder, signature, args):
+        ary = context.make_array(signature.args[0])(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, signature.args[0], ary, [args[1]])
+        val = context.cast(builder, args[2], signature.args[2], types.int64)
+        return builder.atomic_rmw("add", ptr, val, "seq_cst")
+
+    return sig, codegen
+
+
+@intrinsic
+def _atomic_load(typingctx, arr, i):
+    """``arr[i]`` of an ``int64`` array, read atomically (acquire: the writes made before the
+    matching :func:`_atomic_add` are visible after it)."""
+    sig = types.int64(arr, i)
+
+    def codegen(context, builder, signature, args):
+        ary = context.make_array(signature.args[0])(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, signature.args[0], ary, [args[1]])
+        return builder.load_atomic(ptr, "acquire", 8)
+
+    return sig, codegen
+
+
+#: the C library's "let another thread run" (both return an ``int``)
+_YIELD = "SwitchToThread" if os.name == "nt" else "sched_yield"
+
+
+@intrinsic
+def _sched_yield(typingctx):
+    """``sched_yield()`` (POSIX; ``SwitchToThread()`` on Windows): give the core to another
+    runnable thread."""
+    sig = types.int32()
+
+    def codegen(context, builder, signature, args):
+        fnty = ir.FunctionType(ir.IntType(32), [])
+        return builder.call(cgutils.get_or_insert_function(builder.module, fnty, _YIELD), [])
+
+    return sig, codegen
+
+
+#: spins on a step's counters before a waiting thread yields its core
+_SPINS = 256
+
+#: ``int64`` words per cache line: each counter has a line of its own, so that a thread's
+#: claims on its own run do not take the line from the thread working on the next
+_LINE = 8
+
+_LOW = (1 << 32) - 1
+
+
+@_compiled()
+def sync_words(steps, n_threads):  # pragma: no cover - compiled
+    """Length of the ``sync`` array (zeros) of a cooperative pass of ``steps`` steps."""
+    return steps * 2 * n_threads * _LINE
+
+
+@_compiled(inline=True)
+def _claim(sync, k, me, n, nblocks, taken):  # pragma: no cover - compiled
+    """The next block of step ``k`` for thread ``me`` of ``n``, which has taken ``taken``
+    blocks of it so far, or -1 when none is left (alone: block ``taken``).
+
+    Thread ``i`` owns the ``i``-th of ``n`` equal runs of blocks and takes them from the
+    front, so that it keeps its states (and their rows of the tables, in its cache) from step
+    to step; once its run is done it takes blocks from the back of the others' runs. Run
+    ``i``'s word counts blocks taken from its front (low 32 bits) and from its back (high 32
+    bits); one atomic add both reads and bumps them, so no block is taken twice."""
+    if n == 1:  # alone: no counters
+        return taken if taken < nblocks else -1
+    row = k * 2 * n * _LINE
+    for j in range(n):
+        i = me + j - n if me + j >= n else me + j
+        lo = nblocks * i // n
+        hi = nblocks * (i + 1) // n
+        if j == 0:
+            old = _atomic_add(sync, row + i * _LINE, 1)
+            if lo + (old & _LOW) < hi - (old >> 32):
+                return lo + (old & _LOW)
+        else:
+            old = _atomic_add(sync, row + i * _LINE, 1 << 32)
+            if hi - 1 - (old >> 32) >= lo + (old & _LOW):
+                return hi - 1 - (old >> 32)
+    return -1
+
+
+@_compiled(inline=True)
+def _finish(sync, k, me, n):  # pragma: no cover - compiled
+    """Count one block of step ``k`` as done by thread ``me`` (after its results are
+    written)."""
+    if n > 1:
+        _atomic_add(sync, (k * 2 * n + n + me) * _LINE, 1)
+
+
+@_compiled(inline=True)
+def _await(sync, k, n, S):  # pragma: no cover - compiled
+    """Wait until the blocks of step ``k`` over ``S`` states are done: spin a little, then
+    yield (alone, its own blocks are done)."""
+    if n == 1:
+        return
+    nblocks = _blocks(S)[1]
+    spins = 0
+    row = (k * 2 * n + n) * _LINE
+    while True:
+        done = 0
+        for i in range(n):
+            done += _atomic_load(sync, row + i * _LINE)
+        if done >= nblocks:
+            return
+        spins += 1
+        if spins > _SPINS:
+            _sched_yield()
 
 
 #: E-step status codes
@@ -181,6 +314,30 @@ def _q_block(idx, dat, base, Vn, last, S, s0, n, nb, q):  # pragma: no cover - c
             _ell_rows(idx, dat, a * S + s0, n, Vn, ba, qa)
 
 
+@_compiled(inline=True)
+def _blocks(S):  # pragma: no cover - compiled
+    """States per block and blocks per step of the ELL passes over ``S`` states."""
+    nb = min(S, BLOCK)
+    return nb, (S + nb - 1) // nb
+
+
+@_compiled(inline=True)
+def _dims(V, base):  # pragma: no cover - compiled
+    """``H``, ``S``, ``A`` and the states per block of a pass with values ``V [H+1, S]``
+    and masked rewards ``base [A*S]``."""
+    S = V.shape[1]
+    return V.shape[0] - 1, S, base.shape[0] // S, _blocks(S)[0]
+
+
+@_compiled(inline=True)
+def _take(sync, k, me, n_threads, S, taken):  # pragma: no cover - compiled
+    """The first state and the size of the next block of step ``k`` for thread ``me``
+    (:func:`_claim`); size 0 when none is left."""
+    nb, nblocks = _blocks(S)
+    b = _claim(sync, k, me, n_threads, nblocks, taken)
+    return (b * nb, min(nb, S - b * nb)) if b >= 0 else (0, 0)
+
+
 @_compiled()
 def _masked(r, applicable):  # pragma: no cover - compiled
     """The rewards, ``-inf`` where inapplicable."""
@@ -195,33 +352,38 @@ def soft_backward_ell(idx, dat, r, applicable, pi, log_pi, V, want_log):  # prag
     """:func:`soft_backward` for one reward vector ``r [A*S]`` (``applicable [A*S]``), the
     transitions in padded-row (ELL) form ``idx [A*S, W]`` (``uint32``), ``dat [A*S, W]``
     (rows ``a*S + s``, padding weight 0). Fills ``pi [H, A*S]``, ``log_pi`` (``[H, A*S]`` if
-    ``want_log``) and ``V [H+1, S]``."""
-    _backward_ell(idx, dat, _masked(r, applicable), pi, log_pi, V, want_log, True)
+    ``want_log``) and ``V [H+1, S]``. One thread (:func:`_backward_ell` for more)."""
+    H = V.shape[0] - 1
+    V[H] = 0.0
+    _backward_ell(idx, dat, _masked(r, applicable), pi, log_pi, V, want_log, True,
+                  np.zeros(sync_words(H, 1), dtype=np.int64), 0, 1)  # fmt: skip
 
 
 @_compiled()
-def _backward_ell(idx, dat, base, pi, log_pi, V, want_log, store):  # pragma: no cover
-    """The recursion of :func:`soft_backward_ell` from the masked rewards ``base``: each block
-    of states is gathered, then its log-sum-exp taken while its Q-values are in L1. With
-    ``store`` false, ``pi`` is one block's scratch ``[1, A*BLOCK]`` and only ``V`` is kept."""
-    H = V.shape[0] - 1
-    S = V.shape[1]
-    A = base.shape[0] // S
-    nb = min(S, BLOCK)
+def _backward_ell(idx, dat, base, pi, log_pi, V, want_log, store, sync, me, n_threads):  # noqa
+    """The recursion of :func:`soft_backward_ell` from the masked rewards ``base`` and
+    ``V[H] = 0``, cooperative (module docstring; ``H`` steps): each block of states is
+    gathered, then its log-sum-exp taken while its Q-values are in L1. With ``store`` false,
+    ``pi`` is not written (give ``[0, A*S]``) and only ``V`` is kept."""
+    H, S, A, nb = _dims(V, base)
     q = np.empty(A * nb)
     m = np.empty(nb)
     lt = np.empty(nb)
-    V[H] = 0.0
+    scratch = np.empty(0 if store else A * nb)
     for t in range(H - 1, -1, -1):
-        lp = log_pi[t] if want_log else q
-        pt = pi[t] if store else pi[0]
-        for s0 in range(0, S, nb):
-            n = min(nb, S - s0)
+        k = H - 1 - t
+        for taken in range(S + 1):
+            s0, n = _take(sync, k, me, n_threads, S, taken)
+            if n == 0:
+                break
             _q_block(idx, dat, base, V[t + 1], t == H - 1, S, s0, n, nb, q)
             if store:
-                softmax_block(q, A, n, nb, pt, S, s0, V[t], s0, lp, m, lt, want_log)
+                lp = log_pi[t] if want_log else q
+                softmax_block(q, A, n, nb, pi[t], S, s0, V[t], s0, lp, m, lt, want_log)
             else:
-                softmax_block(q, A, n, nb, pt, nb, 0, V[t], s0, q, m, lt, False)
+                softmax_block(q, A, n, nb, scratch, nb, 0, V[t], s0, q, m, lt, False)
+            _finish(sync, k, me, n_threads)
+        _await(sync, k, n_threads, S)
 
 
 @_compiled()
@@ -230,31 +392,47 @@ def soft_pass_ell(idx, dat, idx_t, dat_t, r, applicable, d0, V):  # pragma: no c
     the backward keeps only ``V [H+1, S]`` (filled here); the forward rebuilds each step's
     policy ``pi_t = exp(r + T V_{t+1} - V_t)`` block by block, then gathers the next state
     distribution over ``T^T`` (``idx_t, dat_t [S, W]``, columns ``a*S + s``). Returns the
-    occupancy ``[A*S]`` (what :func:`soft_backward_ell` then :func:`forward_ell` give)."""
+    occupancy ``[A*S]`` (what :func:`soft_backward_ell` then :func:`forward_ell` give). One
+    thread (:func:`_backward_ell` with ``store`` false, then :func:`_rebuilt_forward`, for
+    more)."""
     H = V.shape[0] - 1
-    S = V.shape[1]
     AS = r.shape[0]
-    A = AS // S
-    nb = min(S, BLOCK)
-    q = np.empty(A * nb)
     base = _masked(r, applicable)
-    _backward_ell(idx, dat, base, np.empty((1, A * nb)), np.empty((0, AS)), V, False, False)
+    V[H] = 0.0
+    _backward_ell(idx, dat, base, np.empty((0, AS)), np.empty((0, AS)), V, False, False,
+                  np.zeros(sync_words(H, 1), dtype=np.int64), 0, 1)  # fmt: skip
     occ = np.zeros(AS)
-    x = np.empty(AS)
-    d = d0.copy()
-    zero = np.zeros(S)
+    _rebuilt_forward(idx, dat, idx_t, dat_t, base, V, d0.copy(), np.empty((2, AS)), occ,
+                     np.zeros(sync_words(H, 1), dtype=np.int64), 0, 1)  # fmt: skip
+    return occ
+
+
+@_compiled()
+def _rebuilt_forward(idx, dat, idx_t, dat_t, base, V, d, xs, occ, sync, me, n_threads):  # noqa
+    """The forward pass of :func:`soft_pass_ell`, cooperative (``H`` steps): at step ``t``
+    a block first gathers its states' ``d_t`` (``d [S]``, holding ``d_0``) from the previous
+    step's ``x_{t-1}(a, s) = pi_{t-1}(a|s) d_{t-1}(s)``, then rebuilds its policy and adds
+    ``x_t`` (``xs [2, A*S]``, by the parity of ``t``) to ``occ [A*S]`` (zeros)."""
+    H, S, A, nb = _dims(V, base)
+    q = np.empty(A * nb)
+    zero = np.zeros(nb)
     for t in range(H):
         Vt = V[t]
-        for s0 in range(0, S, nb):
-            n = min(nb, S - s0)
+        x = xs[t % 2]
+        for taken in range(S + 1):
+            s0, n = _take(sync, t, me, n_threads, S, taken)
+            if n == 0:
+                break
+            db = d[s0 : s0 + n]
+            if t > 0:
+                _ell_rows(idx_t, dat_t, s0, n, xs[(t - 1) % 2], zero, db)
             _q_block(idx, dat, base, V[t + 1], t == H - 1, S, s0, n, nb, q)
+            vb = Vt[s0 : s0 + n]
             for a in range(A):
                 low = 0
                 qa = q[a * nb : a * nb + n]
                 xa = x[a * S + s0 : a * S + s0 + n]
                 oa = occ[a * S + s0 : a * S + s0 + n]
-                vb = Vt[s0 : s0 + n]
-                db = d[s0 : s0 + n]
                 for j in range(n):  # branch-free, as in softmax_block
                     y = qa[j] - vb[j]
                     tiny = y < -708.0
@@ -270,9 +448,8 @@ def soft_pass_ell(idx, dat, idx_t, dat_t, r, applicable, d0, V):  # pragma: no c
                             oa[j] -= xa[j]
                             xa[j] = np.exp(y) * db[j]
                             oa[j] += xa[j]
-        if t < H - 1:
-            _ell_rows(idx_t, dat_t, 0, S, x, zero, d)
-    return occ
+            _finish(sync, t, me, n_threads)
+        _await(sync, t, n_threads, S)
 
 
 @_compiled()
@@ -280,37 +457,47 @@ def forward_ell(idx_t, dat_t, pi, d0):  # pragma: no cover - compiled
     """:func:`forward_occupancy` ``[A*S]`` for one policy ``pi [H, A*S]`` from ``d0 [S]``,
     with the transposed transitions in ELL form ``idx_t, dat_t [S, W]`` (rows ``s'``,
     columns ``a*S + s``): each next state gathers from its predecessors, instead of a
-    scatter."""
+    scatter. One thread (:func:`_forward_ell` for more)."""
     H, AS = pi.shape
-    S = d0.shape[0]
-    occ = np.empty(AS)
-    dt = np.empty((H, S))
-    dt[0] = d0
-    _forward_ell(idx_t, dat_t, pi, dt, np.empty(AS), occ, np.zeros(S))
+    occ = np.zeros(AS)
+    sync = np.zeros(sync_words(H, 1), dtype=np.int64)
+    _forward_ell(idx_t, dat_t, pi, d0.reshape(1, -1).copy(), np.empty((2, AS)), occ, sync, 0, 1)
     return occ
 
 
 @_compiled()
-def _forward_ell(idx_t, dat_t, pi, dt, x, occ, zero):  # pragma: no cover - compiled
-    """The recursion of :func:`forward_ell` from ``dt[0]``: fills the state distributions
-    ``dt [H, S]`` and the occupancy ``occ [A*S]`` (``x [A*S]``: work; ``zero [S]``: zeros)."""
+def _forward_ell(idx_t, dat_t, pi, dt, xs, occ, sync, me, n_threads):  # pragma: no cover
+    """The recursion of :func:`forward_ell` from ``dt[0]``, cooperative (``H`` steps): at
+    step ``t`` a block gathers its states' ``d_t`` into ``dt [H, S]`` (or, keeping only the
+    current step's, into ``dt [1, S]``) from the previous step's ``x_{t-1}(a, s) =
+    pi_{t-1}(a|s) d_{t-1}(s)``, then adds ``x_t`` (``xs [2, A*S]``, by the parity of ``t``)
+    to the occupancy ``occ [A*S]`` (zeros)."""
     H, AS = pi.shape
     S = dt.shape[1]
+    rows = dt.shape[0]
     A = AS // S
-    occ[:] = 0.0
+    nb = _blocks(S)[0]
+    zero = np.zeros(nb)
     for t in range(H):
         pt = pi[t]
-        d = dt[t]
-        for a in range(A):
-            pa = pt[a * S : (a + 1) * S]
-            xa = x[a * S : (a + 1) * S]
-            oa = occ[a * S : (a + 1) * S]
-            for s in range(S):
-                v = pa[s] * d[s]
-                xa[s] = v
-                oa[s] += v
-        if t < H - 1:
-            _ell_rows(idx_t, dat_t, 0, S, x, zero, dt[t + 1])
+        x = xs[t % 2]
+        for taken in range(S + 1):
+            s0, n = _take(sync, t, me, n_threads, S, taken)
+            if n == 0:
+                break
+            db = dt[t % rows, s0 : s0 + n]
+            if t > 0:
+                _ell_rows(idx_t, dat_t, s0, n, xs[(t - 1) % 2], zero, db)
+            for a in range(A):
+                pa = pt[a * S + s0 : a * S + s0 + n]
+                xa = x[a * S + s0 : a * S + s0 + n]
+                oa = occ[a * S + s0 : a * S + s0 + n]
+                for j in range(n):
+                    v = pa[j] * db[j]
+                    xa[j] = v
+                    oa[j] += v
+            _finish(sync, t, me, n_threads)
+        _await(sync, t, n_threads, S)
 
 
 @_compiled()
@@ -615,11 +802,12 @@ def segment_posterior(
 
 @_compiled()
 def _dual_work(S, AS, H, K):  # pragma: no cover - compiled
-    """Work arrays of :func:`_dual_value`: ``pi [H, AS]``, ``V [H+1, S]``, ``r, x, occ [AS]``,
-    ``dt [H, S]``, ``G [AS, K]``, ``m_next, m_t [S, K]``, ``zero [S]``."""
-    return (np.empty((H, AS)), np.empty((H + 1, S)), np.empty(AS), np.empty(AS), np.empty(AS),
-            np.empty((H, S)), np.empty((AS, K)), np.empty((S, K)), np.empty((S, K)),
-            np.zeros(S))  # fmt: skip
+    """Work arrays of :func:`_dual_value`: ``pi [H, AS]``, ``V [H+1, S]``, ``r [AS]``,
+    ``xs [2, AS]``, ``occ [AS]``, ``dt [H, S]``, ``G [AS, K]``, ``m_next, m_t [S, K]``,
+    ``sync`` (:func:`sync_words`)."""
+    return (np.empty((H, AS)), np.empty((H + 1, S)), np.empty(AS), np.empty((2, AS)),
+            np.empty(AS), np.empty((H, S)), np.empty((AS, K)), np.empty((S, K)),
+            np.empty((S, K)), np.zeros(sync_words(H, 1), dtype=np.int64))  # fmt: skip
 
 
 @_compiled()
@@ -627,8 +815,8 @@ def _dual_value(idx, dat, idx_t, dat_t, F, applicable, w, q0, work, mu):  # prag
     """``q0 . V_0`` for weights ``w [K]`` (returned) and the soft policy's feature counts from
     ``q0 [S]`` into ``mu [K]``: :func:`soft_backward_ell`, then :func:`forward_ell`, keeping
     the policy and the state distributions ``d_t`` in ``work`` for :func:`_dual_jacobian`."""
-    pi, V, r, x, occ, dt = work[0], work[1], work[2], work[3], work[4], work[5]
-    AS = pi.shape[1]
+    pi, V, r, xs, occ, dt, sync = work[0], work[1], work[2], work[3], work[4], work[5], work[9]
+    H, AS = pi.shape
     S = V.shape[1]
     K = F.shape[1]
     for i in range(AS):
@@ -636,12 +824,14 @@ def _dual_value(idx, dat, idx_t, dat_t, F, applicable, w, q0, work, mu):  # prag
         for k in range(K):
             u += F[i, k] * w[k]
         r[i] = u if applicable[i] else -np.inf
-    _backward_ell(idx, dat, r, pi, pi[:0], V, False, True)
+    V[H] = 0.0
+    _backward_ell(idx, dat, r, pi, pi[:0], V, False, True, sync, 0, 1)  # alone: sync unused
     value = 0.0
     for s in range(S):
         value += q0[s] * V[0, s]
         dt[0, s] = q0[s]
-    _forward_ell(idx_t, dat_t, pi, dt, x, occ, work[9])
+    occ[:] = 0.0
+    _forward_ell(idx_t, dat_t, pi, dt, xs, occ, sync, 0, 1)
     mu[:] = 0.0
     for i in range(AS):
         for k in range(K):

@@ -168,6 +168,10 @@ def _objective(mdp: MDP, trajectories, obs, visible, objective: str, discount):
     s_idx = obs.state_ev[t_idx, :, n_idx].argmax(axis=1)
     a_mask = obs.action_ev[t_idx, :, n_idx] > 0  # [P, A]
     pair_weight = obs.row_counts[n_idx]  # trajectories per row (1 unless collapsed)
+    # the authors' advantage depends on a pair only through (state, candidate actions): take
+    # the masked max once per distinct one and gather it back (the same numbers, in order)
+    key, inverse = np.unique(np.column_stack([s_idx, a_mask]), axis=0, return_inverse=True)
+    u_state, u_mask, inverse = key[:, 0], key[:, 1:].astype(bool), inverse.reshape(-1)
 
     def regret_objective(w):
         Q, V = hard_backward(mdp, rewards(mdp, w))  # [H, A, S], [H+1, S]
@@ -185,8 +189,8 @@ def _objective(mdp: MDP, trajectories, obs, visible, objective: str, discount):
         Q, V = optimal_q(mdp, w, discount)  # [S, A], [S]
         score = 0.0  # sum_(s,a) A(s,a) n(s,a) <= 0
         if t_idx.size:
-            adv = np.where(a_mask, Q[s_idx] - V[s_idx, None], -np.inf).max(axis=1)
-            score = float(adv @ pair_weight)
+            adv = np.where(u_mask, Q[u_state] - V[u_state, None], -np.inf).max(axis=1)
+            score = float(adv[inverse] @ pair_weight)
         step = one_hot_policy(greedy_policy(Q), mdp.n_actions, axis=0)  # [A, S]
         policy = np.broadcast_to(step, (H,) + step.shape)
         mu_pi = feature_counts(learn, forward_occupancy(learn, policy, q0))

@@ -17,11 +17,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import OptimizeResult, minimize
 
-from . import _kernels
 from .discounted import check_discount
 from .inference import empirical_initial
 from .mdp import MDP, check_weights
-from .planning import check_memory_budget, dual_arrays, soft_solution
+from .planning import check_memory_budget, dual_arrays, newton_dual, soft_solution
 from .selection import check_l2, cv_l2
 from .stationary import fit_counts
 from .trajectory import Observations, as_observations
@@ -193,14 +192,14 @@ NEWTON_MAX_ITER = 50
 
 
 def _newton(mdp: MDP, mu, q0, W, l2, tol, maxiter, max_weight, memory_budget):
-    """Projected Newton on each restart's dual (:func:`irl._kernels.newton_dual_ell`):
+    """Projected Newton on each restart's dual (:func:`irl.planning.newton_dual`):
     ``(W, done [B], iterations, evaluations)``, or ``None`` without the compiled path."""
     arrays = dual_arrays(mdp, memory_budget)
     if arrays is None:
         return None
-    W, done, nit, nfev = _kernels.newton_dual_ell(
-        *arrays, np.ascontiguousarray(W), np.ascontiguousarray(mu), np.ascontiguousarray(q0),
-        mdp.horizon, float(l2), float(tol), float(max_weight), int(maxiter), NEWTON_HALVINGS,
+    W, done, nit, nfev = newton_dual(
+        arrays, W, mu, q0, mdp.horizon, l2, tol, max_weight, maxiter, NEWTON_HALVINGS,
+        memory_budget,
     )  # fmt: skip
     return W, done, int(nit.max(initial=0)), int(nfev.sum())
 

@@ -3,10 +3,16 @@
 All internal arrays are action-major ``[A, S, ...]``; the trailing ``...`` is an
 optional batch of weight vectors, so that several restarts plan in one pass.
 Public functions return the conventional ``[H, S, A]`` / ``[H, S]`` layouts.
+
+On large MDPs the single-reward passes over padded rows, and the Newton M-step's restarts,
+run on :func:`get_threads` threads (:func:`set_threads`, or ``EMIRL_NUM_THREADS``); the
+results are the same bit for bit with any number of threads.
 """
 
 from __future__ import annotations
 
+import os
+import threading
 import weakref
 
 import numpy as np
@@ -14,7 +20,7 @@ import scipy.sparse as sp
 
 from . import _kernels
 from .mdp import MDP, check_weights
-from .validation import OptionTypeError, check_policy
+from .validation import OptionTypeError, check_int, check_policy
 
 #: Default working-memory budget (bytes) of the E-step and the model expectation: trajectories
 #: and restarts are processed in chunks sized so that the temporary arrays stay within it.
@@ -31,6 +37,107 @@ def check_memory_budget(memory_budget) -> int:
         raise ValueError(f"memory_budget must be a positive number of bytes, got {memory_budget}")
     return int(memory_budget)
 
+
+
+#: Environment variable with the default number of threads of the single-reward passes
+#: (read on first use, like ``NUMBA_NUM_THREADS`` / ``OPENBLAS_NUM_THREADS``).
+THREADS_ENV = "EMIRL_NUM_THREADS"
+
+#: The single-reward passes over padded rows (soft backward, with the policy stored or not,
+#: and forward) use several threads from this many policy entries ``A*S`` per step on: below
+#: it a step is too short for a second thread to pay (``emirl bench irl`` prints both).
+THREADS_MIN_ENTRIES = 8_000
+
+#: The dual's Newton solver takes restarts on several threads from this many entries
+#: ``H*A*S`` of one restart's policy on (a restart is then long beside starting a thread).
+THREADS_MIN_RESTART = 8_000
+
+_threads: int | None = None  # set_threads(); None: the default
+
+
+def check_threads(threads) -> int:
+    """``threads`` as a positive ``int`` (TypeError for a non-integer, ValueError below 1)."""
+    return check_int("threads", threads, low=1)
+
+
+def default_threads() -> int:
+    """``$EMIRL_NUM_THREADS`` if set, else ``min(2, cores this process may run on)``."""
+    env = os.environ.get(THREADS_ENV)
+    if env is not None and env.strip():
+        try:
+            return check_threads(int(env))
+        except ValueError:
+            raise ValueError(f"{THREADS_ENV} must be a positive integer, got {env!r}") from None
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return min(2, cores or 1)
+
+
+def set_threads(threads=None) -> int | None:
+    """Threads of the single-reward planning passes from now on (``None``: the default,
+    :func:`default_threads`); returns the previous setting (``None`` for the default), so
+    that ``set_threads(previous)`` restores it. Results do not depend on it, bit for bit:
+    each block of states is computed by one thread, in the same way. Worker processes of the
+    ``emirl`` sweeps set 1."""
+    global _threads
+    previous = _threads
+    _threads = None if threads is None else check_threads(threads)
+    return previous
+
+
+def get_threads() -> int:
+    """Threads the single-reward planning passes use (:func:`set_threads`)."""
+    return default_threads() if _threads is None else _threads
+
+
+def _in_threads(n: int, work) -> None:
+    """``work(i)`` for ``i < n``: ``work(0)`` in this thread, the others in threads started
+    here and joined before the return (no thread outlives the call, so nothing is left
+    running across a fork)."""
+    if n == 1:
+        work(0)
+        return
+    errors: list = []
+
+    def run(i):
+        try:
+            work(i)
+        except BaseException as e:  # pragma: no cover - the kernels do not raise
+            errors.append(e)
+
+    helpers = [threading.Thread(target=run, args=(i,), daemon=True) for i in range(1, n)]
+    for t in helpers:
+        t.start()
+    run(0)
+    for t in helpers:
+        t.join()
+    if errors:  # pragma: no cover
+        raise errors[0]
+
+
+def _cooperate(kernel, args, steps: int, entries: int) -> None:
+    """Run the cooperative pass ``kernel(*args, sync, me, n)`` (:mod:`irl._kernels`) in
+    ``n =`` :func:`get_threads` threads where a step has at least :data:`THREADS_MIN_ENTRIES`
+    entries, else in this thread alone."""
+    n = 1 if entries < THREADS_MIN_ENTRIES else get_threads()
+    sync = np.zeros(_kernels.sync_words(steps, n), dtype=np.int64)
+    _in_threads(n, lambda me: kernel(*args, sync, me, n))
+
+
+def _each_restart(n: int, B: int, solve) -> None:
+    """``solve(b)`` for every restart ``b < B`` on ``n`` threads, each taking the next
+    restart not yet taken (restarts are independent, so the order does not matter)."""
+    order = iter(range(B))
+    lock = threading.Lock()
+
+    def work(_):
+        while True:
+            with lock:
+                b = next(order, None)
+            if b is None:
+                return
+            solve(b)
+
+    _in_threads(n, work)
 
 
 def rewards(mdp: MDP, weights: np.ndarray) -> np.ndarray:
@@ -123,9 +230,10 @@ def _soft_kernel(mdp: MDP, rewards: np.ndarray, want_log: bool):
         pi = np.empty((H, A, S))
         log_pi = np.empty((H, A, S) if want_log else (0, A * S))
         V = np.empty((H + 1, S))
-        _kernels.soft_backward_ell(
-            idx, dat, r, applicable, pi.reshape(H, A * S), log_pi.reshape(-1, A * S), V, want_log
-        )
+        V[H] = 0.0
+        base = _kernels._masked(r, applicable)
+        args = (idx, dat, base, pi.reshape(H, A * S), log_pi.reshape(-1, A * S), V, want_log, True)
+        _cooperate(_kernels._backward_ell, args, H, A * S)
         return pi, log_pi if want_log else None, V
     r = np.ascontiguousarray(rewards.reshape(A, S, -1), dtype=float)
     indptr, indices, data, applicable = mdp.csr_arrays()
@@ -174,8 +282,11 @@ def forward_occupancy(mdp: MDP, policy: np.ndarray, initial: np.ndarray) -> np.n
     if ell is not None:
         H, A, S = policy.shape
         pi = np.ascontiguousarray(policy.reshape(H, A * S), dtype=float)
-        d0 = np.ascontiguousarray(initial, dtype=float)
-        return _kernels.forward_ell(*ell[1], pi, d0).reshape(A, S)
+        d = np.array(initial, dtype=float).reshape(1, S)  # d_0, then each step's d_t
+        occ = np.zeros(A * S)
+        args = (*ell[1], pi, d, np.empty((2, A * S)), occ)
+        _cooperate(_kernels._forward_ell, args, H, A * S)
+        return occ.reshape(A, S)
     if compiled(mdp):
         shape = policy.shape[1:]
         H, A, S = policy.shape[:3]
@@ -235,6 +346,40 @@ def dual_arrays(mdp: MDP, memory_budget=None):
     return idx, dat, idx_t, dat_t, mdp.features_flat, applicable
 
 
+def _restart_threads(arrays, B: int, H: int, memory_budget) -> int:
+    """Threads for ``B`` restarts of the dual's kernels: one unless a restart's policy has
+    at least :data:`THREADS_MIN_RESTART` entries ``H*A*S``; at most what ``memory_budget``
+    holds of the per-restart policies."""
+    per_restart = H * arrays[4].shape[0]
+    if per_restart < THREADS_MIN_RESTART or B < 2:
+        return 1
+    return max(1, min(get_threads(), B, check_memory_budget(memory_budget) // (8 * per_restart)))
+
+
+def newton_dual(arrays, W0, target, q0, H: int, l2: float, tol: float, bound: float,
+                maxiter: int, halvings: int, memory_budget=None):
+    """:func:`irl._kernels.newton_dual_ell` on :func:`dual_arrays` for restarts ``W0 [B, K]``
+    (targets ``[B, K]``, starts ``q0 [S, B]``): ``(W, done, iterations [B], evaluations
+    [B])``, restart by restart on several threads where :func:`_restart_threads` allows
+    (each restart is solved alone in any case, so the results are the same)."""
+    W0, target, q0 = (np.ascontiguousarray(x, dtype=float) for x in (W0, target, q0))
+    opts = (H, float(l2), float(tol), float(bound), int(maxiter), int(halvings))
+    B = W0.shape[0]
+    n = _restart_threads(arrays, B, H, memory_budget)
+    if n == 1:
+        return _kernels.newton_dual_ell(*arrays, W0, target, q0, *opts)
+    W, done = np.empty_like(W0), np.empty(B, dtype=bool)
+    nit, nfev = np.empty(B, dtype=np.int64), np.empty(B, dtype=np.int64)
+
+    def solve(b):
+        one = _kernels.newton_dual_ell(*arrays, W0[b : b + 1], target[b : b + 1],
+                                       np.ascontiguousarray(q0[:, b : b + 1]), *opts)  # fmt: skip
+        W[b], done[b], nit[b], nfev[b] = (x[0] for x in one)
+
+    _each_restart(n, B, solve)
+    return W, done, nit, nfev
+
+
 def dual_terms(mdp: MDP, weights: np.ndarray, initial: np.ndarray, hessian: bool = False,
                memory_budget=None):
     """``(value [B], mu [B, K], jac [B, K, K] or None)`` for a batch ``weights [B, K]`` from
@@ -284,11 +429,17 @@ def soft_solution(mdp: MDP, weights: np.ndarray, initial: np.ndarray, memory_bud
         # the [H, A, S] policy alone exceeds the budget: keep only V [H+1, S] and rebuild the
         # policy step by step in the forward pass (one more gather and exp per entry)
         (idx, dat), (idx_t, dat_t), applicable = ell
-        V = np.empty((mdp.horizon + 1, mdp.n_states))
-        r = np.ascontiguousarray(r.reshape(-1), dtype=float)
-        d0 = np.ascontiguousarray(initial, dtype=float)
-        occ = _kernels.soft_pass_ell(idx, dat, idx_t, dat_t, r, applicable, d0, V)
-        return V, feature_counts(mdp, occ.reshape(r.size // mdp.n_states, mdp.n_states))
+        H, A, S = mdp.horizon, mdp.n_actions, mdp.n_states
+        V = np.empty((H + 1, S))
+        V[H] = 0.0
+        base = _kernels._masked(np.ascontiguousarray(r.reshape(-1), dtype=float), applicable)
+        none = np.empty((0, A * S))
+        _cooperate(_kernels._backward_ell, (idx, dat, base, none, none, V, False, False), H, A * S)
+        occ = np.zeros(A * S)
+        d = np.array(initial, dtype=float)  # d_0, then each step's d_t
+        args = (idx, dat, idx_t, dat_t, base, V, d, np.empty((2, A * S)), occ)
+        _cooperate(_kernels._rebuilt_forward, args, H, A * S)
+        return V, feature_counts(mdp, occ.reshape(A, S))
     pi, V = soft_backward_probs(mdp, r)
     return V, feature_counts(mdp, forward_occupancy(mdp, pi, initial))
 

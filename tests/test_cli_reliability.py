@@ -16,12 +16,7 @@ import pytest
 
 from experiments.cli import BENCHMARKS, SUBCOMMANDS, build_parser, main
 from experiments.io import write_json
-
-
-def _default_sigint():
-    """In the child: Ctrl-C as on a terminal. A shell's background job (``cmd &``) starts with
-    SIGINT ignored, which Python then keeps ignoring (no KeyboardInterrupt at all)."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
+from tests._subprocess import default_sigint
 
 COMMANDS = [[name] for name in SUBCOMMANDS] + [["bench", name] for name in BENCHMARKS]
 
@@ -326,7 +321,7 @@ def test_ctrl_c_stops_the_command_and_its_workers(command, tmp_path):
            *E2E[command]]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=env, start_new_session=True, cwd=tmp_path,
-                            preexec_fn=_default_sigint)
+                            preexec_fn=default_sigint)
     try:
         if command == "table1":
             assert "drop rates" in proc.stdout.readline()  # printed just before the seeds start

@@ -13,12 +13,7 @@ import pytest
 
 from experiments import executor
 from experiments.executor import local_workers, map_jobs
-
-
-def _default_sigint():
-    """In the child: Ctrl-C as on a terminal. A shell's background job (``cmd &``) starts with
-    SIGINT ignored, which Python then keeps ignoring (no KeyboardInterrupt at all)."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
+from tests._subprocess import default_sigint
 
 
 def square(x):
@@ -83,7 +78,7 @@ def test_ctrl_c_stops_the_workers_without_waiting_for_their_jobs():
             print("interrupted", flush=True)
     """)
     p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True,
-                         start_new_session=True, preexec_fn=_default_sigint)
+                         start_new_session=True, preexec_fn=default_sigint)
     assert p.stdout.readline().strip() == "start"
     time.sleep(1.0)  # the workers are sleeping in their jobs
     os.killpg(p.pid, signal.SIGINT)
