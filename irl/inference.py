@@ -238,7 +238,7 @@ def _log_space_rows(mdp: MDP, log_pi: np.ndarray, obs: Observations) -> Posterio
         nxt = np.full((S, N, B), -np.inf)
         nxt[col_ids] = _segment_logsumexp(vals, col_starts)
         la[t + 1] = nxt + lE[t + 1]
-    log_lik = _logsumexp0(la[H])
+    log_lik = logsumexp_axis0(la[H])
     if not np.all(np.isfinite(log_lik)):
         raise ValueError("an observation has zero probability under the MDP and the policy")
 
@@ -251,7 +251,7 @@ def _log_space_rows(mdp: MDP, log_pi: np.ndarray, obs: Observations) -> Posterio
         lX = ahead + lp[t] + lG[t]
         gamma = lX.reshape(A, S, N, B) + la[t][None] - log_lik[None, None]
         occupancy += np.einsum("asnb,n->asb", np.exp(gamma), weight).reshape(A * S, B)
-        lb = _logsumexp0(lX.reshape(A, S, N, B))
+        lb = logsumexp_axis0(lX.reshape(A, S, N, B))
     post0 = np.exp(la[0] + lb - log_lik[None])
     total = weight.sum()
     occupancy = (occupancy / total).reshape((A, S) + extra)
@@ -263,7 +263,8 @@ def _log_space_rows(mdp: MDP, log_pi: np.ndarray, obs: Observations) -> Posterio
     )
 
 
-def _logsumexp0(x: np.ndarray) -> np.ndarray:
+def logsumexp_axis0(x: np.ndarray) -> np.ndarray:
+    """``log sum exp x`` over axis 0, ``-inf``-safe (``-inf`` entries, all-``-inf`` columns)."""
     m = x.max(axis=0)
     shift = np.where(np.isfinite(m), m, 0.0)
     with np.errstate(divide="ignore"):

@@ -35,7 +35,7 @@ import scipy.sparse.linalg as spla
 from scipy.optimize import minimize
 
 from .discounted import check_discount, policy_transition
-from .inference import posterior_from_log_policy
+from .inference import logsumexp_axis0, posterior_from_log_policy
 from .mdp import MDP
 from .planning import rewards
 
@@ -44,12 +44,6 @@ VALUE_TOL = 1e-12
 _MAX_NEWTON = 200
 #: Dense MDPs up to this many states solve all restarts' linear systems in one batched call.
 BATCH_DENSE_STATES = 512
-
-
-def _logsumexp_actions(Q: np.ndarray) -> np.ndarray:
-    """``log sum_a exp Q[a, ...]`` over axis 0, ``-inf``-safe (inapplicable actions)."""
-    m = Q.max(axis=0)
-    return m + np.log(np.exp(Q - m).sum(axis=0))
 
 
 class _Systems:
@@ -99,7 +93,7 @@ def soft_fixed_point(mdp: MDP, r: np.ndarray, discount: float, V0: np.ndarray | 
     V = np.zeros(r.shape[1:]) if V0 is None else np.array(V0, dtype=float)
     for _ in range(_MAX_NEWTON):
         Q = _q(mdp, r, g, V)
-        L = _logsumexp_actions(Q)
+        L = logsumexp_axis0(Q)
         step = _Systems(mdp, np.exp(Q - L), g).solve(L - V)
         V = V + step
         if np.max(np.abs(step)) <= VALUE_TOL * max(1.0, float(np.max(np.abs(V)))):
@@ -107,7 +101,7 @@ def soft_fixed_point(mdp: MDP, r: np.ndarray, discount: float, V0: np.ndarray | 
     else:  # pragma: no cover - soft policy iteration converges monotonically
         raise RuntimeError(f"soft policy iteration did not converge in {_MAX_NEWTON} steps")
     Q = _q(mdp, r, g, V)
-    L = _logsumexp_actions(Q)
+    L = logsumexp_axis0(Q)
     log_pi = Q - L
     return L, log_pi, _Systems(mdp, np.exp(log_pi), g) if systems else None
 
