@@ -56,14 +56,13 @@ SETTINGS = ("authors", "ours")
 EM_MODELS = ("setting", "finite")
 SETTING_TITLES = {"authors": "the authors' setting and ILE", "ours": "our setting and ILE"}
 DEFAULT_SETTING = "authors"
-#: Ridge of MaxEnt IRL and of EM, per setting: the (lower) median of the ridges ``--l2 cv``
-#: picks for EM with the setting's model (30 fits per point are too slow for a default), over
-#: panels (b) and (c) and N = 2, 5, 10, 50. Authors' setting (stationary model): ``emirl uav
-#: --runs 10 --l2 cv --methods em --counts 2,5,10,50 --panels fixed,random``. Ours
-#: (finite-horizon model): the finite-horizon EM's median on the same grid, ``emirl uav --runs
-#: 20 --l2 cv --em-model finite --methods em --counts 2,5,10,50 --panels fixed,random``
-#: (README.md, "Figure 3", shows both outputs).
-DEFAULT_L2 = {"authors": 0.0, "ours": 0.001}
+#: Ridge of MaxEnt IRL and of EM, per setting. Authors' setting: ``"cv"``, each fit's own
+#: ridge by 5-fold held-out likelihood (:func:`irl.selection.cv_l2`; 26 fits per point).
+#: Ours: a fixed ridge, the (lower) median of the ridges ``--l2 cv`` picks for the
+#: finite-horizon EM over panels (b) and (c) and N = 2, 5, 10, 50, ``emirl uav --setting ours
+#: --runs 10 --l2 cv --methods em,maxent --counts 2,5,10,50 --panels fixed,random`` (README.md,
+#: "Figure 3", shows the output).
+DEFAULT_L2 = {"authors": "cv", "ours": 0.001}
 #: The authors' public code, re-run with the goal column hidden, exact E-step, 40 runs
 #: (their setting and ILE): mean ILE at N = 2, 5, 10, 50 trajectories.
 AUTHORS_CODE = {
@@ -180,6 +179,7 @@ def run_one(
     "l2": {panel: {m: [C]}}}`` for every applicable method and count."""
     from irl import hidden_data_em, irl_star, maxent_irl
     from irl.domains import uav
+    from irl.selection import L2_GRID
 
     st = uav.get_setting(setting)
     mdp = uav.make_mdp(setting=setting)
@@ -207,7 +207,8 @@ def run_one(
         for c, n in enumerate(counts):
             sub = trajs[:n]
             s = int(algo_seeds[p * len(counts) + c])
-            lam = l2 if l2 != "cv" or n >= 2 else 0.0  # cv needs two trajectories
+            # cv needs two trajectories: one is fitted with the grid's smallest ridge
+            lam = l2 if l2 != "cv" or n >= 2 else min(L2_GRID)
             res = hidden_data_em(mdp, sub, restarts=restarts, seed=s, l2=lam, select=select,
                                  cv_seed=s, discount=em_discount)
             weights["em"][c], ridge["em"][c] = res.weights, res.l2
@@ -367,7 +368,7 @@ def ridge_choices(doc: dict) -> str:
             a = np.asarray(a, dtype=float)
             for c, n in enumerate(doc["counts"]):
                 col = a[:, c][np.isfinite(a[:, c])]
-                if m == "em" and n >= 2:  # N = 1 runs unridged (cv needs two)
+                if m == "em" and n >= 2:  # N = 1 runs at the smallest ridge (cv needs two)
                     pooled.extend(col.tolist())
                 hist = " / ".join(str(int(np.sum(col == g))) for g in L2_GRID)
                 lines.append(f"{panel:<7}{LABELS[m]:<16}N = {n:<4d}{hist}")

@@ -100,6 +100,9 @@ def hidden_data_em(
         processed in chunks that fit it (see :func:`irl.posterior`).
         ``l2="cv"`` picks the ridge from :data:`irl.selection.L2_GRID` by 5-fold held-out
         observed-data log-likelihood (folds drawn with ``cv_seed``; every fit runs this EM).
+        Without a ridge, an expert whose visible actions are deterministic (a hard-optimal
+        planner) has no finite maximum-likelihood weights, and the weights returned depend
+        on the restarts' seed (:data:`irl.selection.L2_GRID`).
     discount : float in [0, 1), optional
         Model the expert as the stationary soft policy of the ``discount``-ed infinite-horizon
         MDP (:mod:`irl.stationary`) instead of the finite-horizon one: an expert who plans

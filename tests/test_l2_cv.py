@@ -51,9 +51,10 @@ def test_cv_picks_a_positive_ridge_where_it_helps(seed):
     def fit(train, lam):
         return maxent_irl(mdp, train, l2=lam).weights
 
-    chosen, scores = cv_l2(fit, mdp, paths, seed=0)
+    grid = (0.0,) + L2_GRID  # no ridge as well, to compare with
+    chosen, scores = cv_l2(fit, mdp, paths, seed=0, grid=grid)
     assert chosen > 0 and chosen in L2_GRID
-    assert scores[L2_GRID.index(chosen)] == scores.max()
+    assert scores[grid.index(chosen)] == scores.max()
     assert scores.max() > scores[0] + 50.0  # clearly better than no ridge (log-likelihood)
     res = maxent_irl(mdp, paths, l2="cv")
     assert res.l2 == chosen
@@ -63,6 +64,25 @@ def test_cv_picks_a_positive_ridge_where_it_helps(seed):
     np.testing.assert_array_equal(
         em.weights, hidden_data_em(mdp, hidden, restarts=2, l2=em.l2, max_iter=10).weights
     )
+
+
+def test_without_a_ridge_a_hard_experts_weights_are_the_optimisers_not_the_datas():
+    """Why :data:`L2_GRID` has no 0: ten trajectories of the authors' hard-optimal fugitive,
+    goal column hidden. With no ridge the likelihood keeps rising as the weights grow, so
+    EM's weights depend on the restart seed (here by more than 1 in some weight, at norms
+    above 10); with a ridge of 0.001 every seed returns the same weights."""
+    assert 0.0 not in L2_GRID and min(L2_GRID) == 0.001
+    mdp = uav.make_mdp(setting="authors")
+    trajs, *_ = uav.demonstrations(10, "fixed", seed=0, setting="authors", mdp=mdp)
+
+    def by_seed(l2):
+        return np.array([hidden_data_em(mdp, trajs, restarts=2, seed=s, l2=l2,
+                                        discount=uav.DISCOUNT).weights for s in range(3)])
+
+    free, ridged = by_seed(0.0), by_seed(min(L2_GRID))
+    assert np.ptp(free, axis=0).max() > 1.0
+    assert np.linalg.norm(free, axis=1).min() > 10.0
+    assert np.ptp(ridged, axis=0).max() < 1e-4
 
 
 def test_cv_scores_are_held_out_likelihoods(hard_expert):

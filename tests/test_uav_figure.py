@@ -23,8 +23,10 @@ METHODS = ("em", "maxent", "irl_star")  # IRL* (regret): in the CLI test
 
 @pytest.fixture(scope="module")
 def ile():
+    # a fixed ridge: the setting's default, l2="cv", costs 26 fits per point (the CLI test
+    # below runs it)
     return fig.collect(RUNS, seed=7, counts=COUNTS, panels=fig.PANELS, workers=1, progress=False,
-                       methods=METHODS)
+                       methods=METHODS, l2=0.001)
 
 
 def test_layout(ile):
@@ -137,9 +139,19 @@ def test_bad_arguments():
 
 def test_ridge_choices_counts_and_lower_median():
     doc = {"counts": [1, 2, 5],
-           "l2_used": {"fixed": {"em": [[0.0, 10.0, 0.0], [0.0, 1.0, 0.001], [0.0, 10.0, 0.1]]}}}
+           "l2_used": {"fixed": {"em": [[0.001, 10.0, 0.01], [0.001, 1.0, 0.001],
+                                        [0.001, 10.0, 0.1]]}}}
     text = fig.ridge_choices(doc)
-    assert "N = 2   0 / 0 / 0 / 0 / 1 / 2" in text  # grid 0, .001, .01, .1, 1, 10
-    assert "N = 5   1 / 1 / 0 / 1 / 0 / 0" in text
-    # N = 1 (no cv) left out of the pool: 0, 0.001, 0.1, 1, 10, 10 -> lower median 0.1
+    assert "N = 2   0 / 0 / 0 / 1 / 2" in text  # grid .001, .01, .1, 1, 10
+    assert "N = 5   1 / 1 / 1 / 0 / 0" in text
+    # N = 1 (no cv) left out of the pool: 0.001, 0.01, 0.1, 1, 10, 10 -> lower median 0.1
     assert text.endswith("lower median of the 6 EM choices: 0.1")
+
+
+def test_authors_default_is_cv_and_one_trajectory_gets_the_smallest_ridge():
+    from irl.selection import L2_GRID
+
+    assert fig.DEFAULT_L2 == {"authors": "cv", "ours": 0.001}
+    res = fig.run_one(0, 0, (1, 2), ("fixed",), restarts=2, methods=("em",))
+    assert res["l2"]["fixed"]["em"][0] == min(L2_GRID)  # cv needs two trajectories
+    assert res["l2"]["fixed"]["em"][1] in L2_GRID
