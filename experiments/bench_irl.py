@@ -5,11 +5,12 @@
 * one soft backward plus one forward (occupancy) pass, ``H = 100``, on square gridworlds
   with 4 actions: ours (compiled kernels over sparse transitions, the policy stored between
   the passes, or rebuilt in the forward pass from the stored values) in one thread and in
-  ``--threads`` threads, our numpy recursion on the same sparse matrix, and the textbook
+  ``--threads`` threads, ours on the padded-row (ELL) form where every action gathers its own
+  successors' values, our numpy recursion on the same sparse matrix, and the textbook
   dense implementation (``[S, A]`` layout, dense einsum) where its ``[S, A, S]`` array fits
   in memory; and a profile of ours (bytes and work per pass, against the bandwidth and the
   kernels' loop throughput measured in the run, in one thread and in ``--threads``);
-* the model expectation of 10 restarts, one at a time (ELL) against the batched CSR kernels;
+* the model expectation of 10 restarts, one at a time against the batched CSR kernels;
 * one E-step (:func:`irl.posterior`) over 50 trajectories with every other step hidden:
   ours beside the textbook scaled forward-backward over the whole chain (numpy, sparse);
 * one Hidden Data EM call on the sorting domain with 20 000 demonstrated balls (100 000
@@ -135,18 +136,6 @@ def with_threads(n: int, fn, *, always: bool = False):
     return run
 
 
-@_kernels._compiled()  # cached on disk where a cache directory is writable
-def _rows_loop(idx, dat, n, x, base, out, reps):  # pragma: no cover - compiled
-    for _ in range(reps):
-        _kernels._ell_rows(idx, dat, 0, n, x, base, out)
-
-
-@_kernels._compiled()
-def _softmax_loop(q, A, k, pi, V, m, lt, reps):  # pragma: no cover - compiled
-    for _ in range(reps):
-        _kernels.softmax_block(q, A, k, k, pi, k, 0, V, 0, pi, m, lt, False)
-
-
 def one_pass(mdp: MDP, w) -> None:
     """Ours: soft backward + forward occupancy (the compiled kernels on sparse transitions),
     the ``[H, A, S]`` policy stored between the two."""
@@ -215,7 +204,7 @@ def half_hidden(mdp: MDP, n: int, seed: int = 0) -> list[Trajectory]:
     return out
 
 
-@_kernels._compiled()
+@_kernels._compiled()  # cached on disk where a cache directory is writable
 def _add_loop(a, b, c, lo, hi, reps):  # pragma: no cover - compiled
     x, y, z = a[lo:hi], b[lo:hi], c[lo:hi]  # slices: one alias check, then vector loads
     for _ in range(reps):
@@ -236,64 +225,88 @@ def _stream_bandwidth(n_bytes: int, threads: int = 1) -> float:
     return 24 * n * reps / t
 
 
-def roofline(mdp: MDP, measured: float, threads: int = 1) -> tuple[str, str]:
-    """What one pass (:func:`one_pass`) must cost on this machine in ``threads`` threads,
-    and what it moves and computes: its bytes at the streaming bandwidth measured here in
-    that many threads (arrays of one step's size), and its gathered multiply-adds and softmax
-    entries at the throughput of the kernels' own loops on cache-resident data, run in that
-    many threads at once; against ``measured`` (s)."""
-    from irl.planning import ell_arrays
+def _warm_pass(mdp: MDP, base, bufs, threads: int, me: int) -> None:
+    """The stored-policy pass's two kernels (union form) into the preallocated ``bufs``: no
+    allocation, no first touch of fresh memory."""
+    (uidx, uP, tidx), _ = planning.union_arrays(mdp)
+    pi, V, d, c, occ, sync_b, sync_f = bufs
+    _kernels._backward_union(uidx, uP, base, pi, pi[:0], V, False, sync_b, me, threads)
+    _kernels._forward_union(uP, tidx, pi, d, c, occ, sync_f, me, threads)
 
-    ell = ell_arrays(mdp)
-    if ell is None:
-        return "  (transitions not in ELL form: no roofline)", ""
+
+def _reset(mdp: MDP, bufs):
+    """:func:`_warm_pass`'s buffers back to a pass's start (before its threads start)."""
+    pi, V, d, c, occ, sync_b, sync_f = bufs
+    sync_b[:] = 0
+    sync_f[:] = 0
+    d[0] = mdp.initial
+    c[:] = 0.0
+    occ[:] = 0.0
+
+
+def _pass_buffers(mdp: MDP, threads: int):
+    (uidx, uP, _), _ = planning.union_arrays(mdp)
     H, A, S = mdp.horizon, mdp.n_actions, mdp.n_states
-    (idx, dat), (idx_t, dat_t), _ = ell
-    slots = idx.size + idx_t.size  # gathered multiply-adds per step, both passes
-    # bytes per step: both tables (uint32 + float64 per slot); the policy written, then read;
-    # the forward's [A*S] work arrays (x written, occupancy read and written)
-    step = 12 * slots + 8 * A * S * (2 + 3)
+    V = np.empty((H + 1, S))
+    V[H] = 0.0
+    sync = lambda: np.zeros(_kernels.sync_words(H, threads), dtype=np.int64)  # noqa: E731
+    return (np.zeros((H, A * S)), V, np.zeros((1, S)), np.zeros((2, uP.shape[1] * S + 1)),
+            np.zeros(A * S), sync(), sync())  # fmt: skip
+
+
+def roofline(mdp: MDP, measured: float, threads: int = 1) -> tuple[str, str]:
+    """What one pass (:func:`one_pass`, on the successor-union form) costs on this machine in
+    ``threads`` threads: its bytes at the streaming bandwidth measured here in that many
+    threads (arrays of one step's size); its loops, the same kernels on a 256-state grid whose
+    tables and policy stay in cache, per state and step, run in that many threads at once;
+    and the same kernels on this MDP into buffers allocated and touched beforehand (the pass
+    without fresh memory); against ``measured`` (s)."""
+    union = planning.union_arrays(mdp)
+    if union is None:
+        return "  (transitions not in the union form: no roofline)", ""
+    (uidx, uP, tidx), _ = union
+    H, A, S = mdp.horizon, mdp.n_actions, mdp.n_states
+    Wu = uidx.shape[0]
+    gathers = uidx.size + tidx.size  # scattered reads per step: V, then c
+    fmas = 2 * uP.size  # contiguous multiply-adds per step: Q, then c
+    # bytes per step: the probabilities read by both passes; both index tables; the policy
+    # written, then read; the forward's occupancy (read and written) and c (written, read)
+    step = 8 * 2 * uP.size + 4 * gathers + 8 * A * S * (2 + 2) + 8 * 2 * Wu * S
     bandwidth = _stream_bandwidth(step, threads)
-    # the loops: one block of rows of each table, and one softmax block, in cache; each
-    # thread its own rows and buffers, all at once (wall time over all threads' work)
-    rng = np.random.default_rng(0)
-    reps = 1000  # milliseconds per measurement: beside them a thread's start is nothing
-    x, xt = rng.random(S), rng.random(A * S)
-    n, nt = min(A * S, 2048), min(S, 512)
-    bufs = [(np.zeros(n), np.empty(n)) for _ in range(threads)]
-    _rows_loop(idx, dat, n, x, *bufs[0], 1)
-    rows = lambda i, ix, dx, k, v: _rows_loop(ix, dx, k, v, *bufs[i], reps)  # noqa: E731
-    t = interleaved({
-        "g": lambda: _in_threads(threads, lambda i: rows(i, idx, dat, n, x)),
-        "gt": lambda: _in_threads(threads, lambda i: rows(i, idx_t, dat_t, nt, xt)),
-    }, 30)  # fmt: skip
-    gather = (t["g"] + t["gt"]) / (threads * reps * (n * idx.shape[1] + nt * idx_t.shape[1]))
-    k = min(S, _kernels.BLOCK)
-    work = [(-5 * rng.random(A * k), np.empty(A * k)) + tuple(np.empty(k) for _ in range(3))
-            for _ in range(threads)]  # fmt: skip
-    _softmax_loop(work[0][0], A, k, *work[0][1:], 1)
-    soft = interleaved({"s": lambda: _in_threads(
-        threads, lambda i: _softmax_loop(work[i][0], A, k, *work[i][1:], reps))}, 30)["s"]
-    soft /= threads * reps * A * k
-    # the first touch of a fresh [H, A*S] policy (page faults), beyond writing it again
-    fresh = best_time(lambda: np.empty((H, A * S)).fill(0.0), 3)
-    buf = np.empty((H, A * S))
-    fresh -= best_time(lambda b=buf: b.fill(0.0), 3)
-    del buf
+    w = np.linspace(-1, 1, mdp.n_features)
+
+    def base_of(m):
+        app = planning.union_arrays(m)[1]
+        return _kernels._masked(np.ascontiguousarray(rewards(m, w).reshape(-1)), app)
+
+    small = gridworld(256, H)
+    own = [(base_of(small), _pass_buffers(small, 1)) for _ in range(threads)]
+    def alone(i):
+        _reset(small, own[i][1])
+        _warm_pass(small, *own[i], 1, 0)
+
+    alone(0)
+    t_small = interleaved({"s": lambda: _in_threads(threads, alone)}, 30)["s"]
+    per_state_step = t_small / (small.n_states * H)  # each thread its own grid, at once
+    bufs, base = _pass_buffers(mdp, threads), base_of(mdp)
+    def run():
+        _reset(mdp, bufs)
+        _in_threads(threads, lambda i: _warm_pass(mdp, base, bufs, threads, i))
+
+    run()
+    t_warm = interleaved({"w": run}, 5 if S > 10_000 else 20)["w"]
     t_mem = H * step / bandwidth
-    t_cpu = H * (slots * gather + A * S * soft)
-    bound, none = max(t_mem, t_cpu), t_mem + t_cpu + max(fresh, 0)
+    t_cpu = H * S * per_state_step / threads
     work = (
-        f"per step {step / 2**20:.2f} MiB, {slots} gathered mult-adds, {A * S} softmax entries;"
-        f" per pass {H * step / 1e9:.2f} GB, {2 * H * slots / 1e9:.3f} GFLOP of mult-adds, "
-        f"{H * A * S / 1e6:.2f} M exps"
+        f"per step {step / 2**20:.2f} MiB, {gathers} gathers, {fmas} contiguous mult-adds, "
+        f"{A * S} softmax entries; per pass {H * step / 1e9:.2f} GB"
     )
     bounds = (
         f"{threads} thread{'s' if threads > 1 else ''}: {bandwidth / 1e9:.1f} GB/s (a + b) -> "
-        f"{t_mem * 1e3:.1f} ms; {gather * 1e9:.2f} ns per mult-add, {soft * 1e9:.2f} ns per "
-        f"softmax entry -> {t_cpu * 1e3:.1f} ms; fresh policy's page faults "
-        f"{max(fresh, 0) * 1e3:.1f} ms; bound {bound * 1e3:.1f} ms (all overlapped) to "
-        f"{none * 1e3:.1f} ms (none), measured {measured * 1e3:.1f} ms"
+        f"{t_mem * 1e3:.1f} ms; loops in cache {per_state_step * 1e9:.1f} ns per state and "
+        f"step -> {t_cpu * 1e3:.1f} ms; bound {max(t_mem, t_cpu) * 1e3:.1f} ms (overlapped) to "
+        f"{(t_mem + t_cpu) * 1e3:.1f} ms (not); the kernels into buffers touched beforehand "
+        f"{t_warm * 1e3:.1f} ms; measured {measured * 1e3:.1f} ms"
     )
     return work, bounds
 
@@ -385,15 +398,20 @@ def run(args) -> int:
           f"{DENSE_LIMIT} states): best CPU time")  # fmt: skip
     print(f"*: at least {planning.THREADS_MIN_ENTRIES} policy entries per step, where the "
           f"passes use {planning.get_threads()} threads by default (irl.planning.set_threads)")
-    head = (f"{'states':>8} {'ours 1t':>10} {f'ours {N}t':>10} {'rebuilt 1t':>10} "
+    print("ELL: ours on the padded-row form the union form replaced (every action gathers its")
+    print("own successors' values), the same MDP; ELL/ours: its time over ours, in one thread")
+    head = (f"{'states':>8} {'ours 1t':>10} {f'ours {N}t':>10} {'ELL 1t':>10} {'rebuilt 1t':>10} "
             f"{f'rebuilt {N}t':>11} {'numpy ms':>10} {'textbook ms':>12}")  # fmt: skip
-    print(f"{head} {'textbook/ours':>14} {f'1t/{N}t':>7}")
+    print(f"{head} {'textbook/ours':>14} {f'1t/{N}t':>7} {'ELL/ours':>8}")
     lines = []
     for n in args.sizes:
         mdp = gridworld(n, args.horizon)
+        ell_mdp = gridworld(n, args.horizon)
+        planning._UNION_CACHE[ell_mdp] = None  # planned on the ELL form
         fns = {
             "ours": one(lambda m=mdp: one_pass(m, w)),
             "ours_n": many(lambda m=mdp: one_pass(m, w)),
+            "ell": one(lambda m=ell_mdp: one_pass(m, w)),
             "rebuilt": one(lambda m=mdp: rebuilt_pass(m, w)),
             "rebuilt_n": many(lambda m=mdp: rebuilt_pass(m, w)),
         }
@@ -410,23 +428,24 @@ def run(args) -> int:
             )
         ratio = f"{t_ref / t['ours']:13.1f}x" if t_ref else f"{'-':>14}"
         mark = "*" if mdp.n_actions * mdp.n_states >= planning.THREADS_MIN_ENTRIES else " "
-        times = (f"{fmt(t['ours'])} {fmt(t['ours_n'])} {fmt(t['rebuilt'])} "
+        times = (f"{fmt(t['ours'])} {fmt(t['ours_n'])} {fmt(t['ell'])} {fmt(t['rebuilt'])} "
                  f"{fmt(t['rebuilt_n']):>11} {fmt(t_np)} {fmt(t_ref):>12}")  # fmt: skip
-        print(f"{mdp.n_states:>7}{mark} {times} {ratio} {t['ours'] / t['ours_n']:6.2f}x")
+        print(f"{mdp.n_states:>7}{mark} {times} {ratio} {t['ours'] / t['ours_n']:6.2f}x "
+              f"{t['ell'] / t['ours']:7.2f}x")
         work, bounds = roofline(mdp, t["ours"])
         bounds_n = roofline(mdp, t["ours_n"], N)[1]
         lines.append(f"{mdp.n_states:>8}: {work}\n{'':>10}{bounds}\n{'':>10}{bounds_n}")
-    print("\nprofile of ours (stored policy): bytes and work per pass, and the time they need at")
-    print("the bandwidth and the loop throughput measured now, in one thread and in "
-          f"{N} at once:")
-    print("the larger of memory and compute time if they overlap fully, their sum (with the")
-    print("page faults) if not")
+    print("\nprofile of ours (stored policy, successor-union form): bytes and work per pass, and")
+    print("the time they need at the bandwidth and the loop throughput measured now, in one")
+    print(f"thread and in {N} at once; the larger of memory and loop time if they overlap")
+    print("fully, their sum if not; and the same kernels without fresh memory (the rest of the")
+    print("measured time is the first touch of the new policy array, page faults)")
     print("\n".join(lines))
 
     B = 10
     print(f"\nmodel expectation of {B} restarts (H = {args.horizon}), one thread: one at a time")
-    print("in the ELL kernels (what irl.planning.soft_solution runs) against the batched CSR "
-          "kernels")  # fmt: skip
+    print("in the single-policy kernels (what irl.planning.soft_solution runs) against the "
+          "batched CSR kernels")  # fmt: skip
     print(f"{'states':>8} {'one by one ms':>14} {'batched ms':>11} {'batched/one':>12}")
     rng = np.random.default_rng(1)
     for n in [s for s in args.sizes if s <= ESTEP_LIMIT]:

@@ -3,10 +3,12 @@
 numpy pays ~10 us per call, and a pass over a small MDP is hundreds of calls; these kernels fuse
 each time step into loops over the non-zero transitions. One reward vector: padded rows (ELL,
 ``uint32`` indices, so no wrap-around test), a block of states gathered and then its
-log-sum-exp taken while in L1. A batch of restarts: CSR (rows
-``a*S + s``) with the batch ``B`` innermost. They are compiled on first use and cached on disk
-(``cache=True``; numba falls back to compiling in memory when its cache directory is not
-writable, and ``NUMBA_CACHE_DIR`` moves it).
+log-sum-exp taken while in L1; or, where a state's actions share their successors (grids), the
+successor-union form (:func:`irl.planning.union_arrays`), which gathers each successor's value
+once per state and then does every action's multiply-adds contiguously. A batch of restarts:
+CSR (rows ``a*S + s``) with the batch ``B`` innermost. They are compiled on first use and
+cached on disk (``cache=True``; numba falls back to compiling in memory when its cache
+directory is not writable, and ``NUMBA_CACHE_DIR`` moves it).
 
 The single-reward passes are cooperative: ``n_threads`` threads run the same call on the same
 arrays (they release the GIL), each with its number ``me``, and each block of states of each
@@ -496,6 +498,107 @@ def _forward_ell(idx_t, dat_t, pi, dt, xs, occ, sync, me, n_threads):  # pragma:
                     v = pa[j] * db[j]
                     xa[j] = v
                     oa[j] += v
+            _finish(sync, t, me, n_threads)
+        _await(sync, t, n_threads, S)
+
+
+@_compiled()
+def _q_union(uidx, uP, base, Vn, last, S, s0, n, nb, q, g):  # pragma: no cover - compiled
+    """:func:`_q_block` from the successor-union form (:func:`irl.planning.union_arrays`):
+    ``V_{t+1}`` is gathered once per successor of each state (``uidx [Wu, S]`` into ``g [Wu,
+    nb]``), then every action's Q-value is ``base + sum_k uP[a, k] g[k]``, contiguous
+    multiply-adds over the block's states (no gather per action)."""
+    A, Wu = uP.shape[0], uP.shape[1]
+    for a in range(A):
+        ba = base[a * S + s0 : a * S + s0 + n]
+        qa = q[a * nb : a * nb + n]
+        for j in range(n):
+            qa[j] = ba[j]
+    if last:
+        return
+    for k in range(Wu):
+        ik = uidx[k, s0 : s0 + n]
+        gk = g[k, :n]
+        for j in range(n):
+            gk[j] = Vn[ik[j]]
+    for a in range(A):
+        qa = q[a * nb : a * nb + n]
+        for k in range(Wu):
+            pk = uP[a, k, s0 : s0 + n]
+            gk = g[k, :n]
+            for j in range(n):
+                qa[j] += pk[j] * gk[j]
+
+
+@_compiled()
+def _backward_union(uidx, uP, base, pi, log_pi, V, want_log, sync, me, n_threads):  # noqa
+    """:func:`_backward_ell` (with ``store``) on the successor-union form, cooperative."""
+    H, S, A, nb = _dims(V, base)
+    q = np.empty(A * nb)
+    g = np.empty((uP.shape[1], nb))
+    m = np.empty(nb)
+    lt = np.empty(nb)
+    for t in range(H - 1, -1, -1):
+        k = H - 1 - t
+        for taken in range(S + 1):
+            s0, n = _take(sync, k, me, n_threads, S, taken)
+            if n == 0:
+                break
+            _q_union(uidx, uP, base, V[t + 1], t == H - 1, S, s0, n, nb, q, g)
+            lp = log_pi[t] if want_log else q
+            softmax_block(q, A, n, nb, pi[t], S, s0, V[t], s0, lp, m, lt, want_log)
+            _finish(sync, k, me, n_threads)
+        _await(sync, k, n_threads, S)
+
+
+@_compiled()
+def _forward_union(uP, tidx, pi, dt, c, occ, sync, me, n_threads):  # pragma: no cover
+    """:func:`_forward_ell` on the successor-union form, cooperative (``H`` steps): a block
+    gathers its states' ``d_t`` from the previous step's ``c_{t-1}`` (``tidx [Wt, S]``:
+    each state's entries of ``c``, padded with the zero slot ``Wu*S``), adds ``x_t(a, s) =
+    pi_t(a|s) d_t(s)`` to ``occ`` and, but at the last step, stores ``c_t(k, s) = sum_a
+    x_t(a, s) uP[a, k, s]`` (``c [2, Wu*S + 1]``, zeros, by the parity of ``t``), what state
+    ``s`` sends to its ``k``-th successor."""
+    H, AS = pi.shape
+    A, Wu, S = uP.shape
+    rows = dt.shape[0]
+    nb = _blocks(S)[0]
+    Wt = tidx.shape[0]
+    x = np.empty(A * nb)
+    for t in range(H):
+        pt = pi[t]
+        cn = c[t % 2]
+        cp = c[(t - 1) % 2]
+        for taken in range(S + 1):
+            s0, n = _take(sync, t, me, n_threads, S, taken)
+            if n == 0:
+                break
+            db = dt[t % rows, s0 : s0 + n]
+            if t > 0:
+                for j in range(n):
+                    db[j] = 0.0
+                for h in range(Wt):
+                    ih = tidx[h, s0 : s0 + n]
+                    for j in range(n):
+                        db[j] += cp[ih[j]]
+            for a in range(A):
+                pa = pt[a * S + s0 : a * S + s0 + n]
+                xa = x[a * nb : a * nb + n]
+                oa = occ[a * S + s0 : a * S + s0 + n]
+                for j in range(n):
+                    v = pa[j] * db[j]
+                    xa[j] = v
+                    oa[j] += v
+            if t < H - 1:
+                for k in range(Wu):
+                    ck = cn[k * S + s0 : k * S + s0 + n]
+                    for j in range(n):
+                        ck[j] = 0.0
+                    for a in range(A):
+                        pk = uP[a, k, s0 : s0 + n]
+                        xa = x[a * nb : a * nb + n]
+                        for j in range(n):
+                            ck[j] += pk[j] * xa[j]
             _finish(sync, t, me, n_threads)
         _await(sync, t, n_threads, S)
 

@@ -206,6 +206,57 @@ def ell_arrays(mdp: MDP):
     return _ELL_CACHE[mdp]
 
 
+_UNION_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _union(M: sp.csr_matrix, S: int, A: int):
+    """``(uidx uint32 [Wu, S], uP [A, Wu, S], tidx uint32 [Wt, S])`` for transitions ``M``
+    (rows ``a*S + s``): each state's successors over all its actions, once (``uidx``, padded
+    with the state itself at probability 0), every action's probability of each (``uP``),
+    and for every state ``s'`` the slots ``k*S + s`` of ``c [Wu*S + 1]`` that send to it
+    (``tidx``, padded with the zero slot ``Wu*S``); ``None`` when ``uP`` would pad the
+    transitions more than :data:`ELL_PADDING_LIMIT`."""
+    rows = np.repeat(np.arange(A * S), np.diff(M.indptr))
+    src, dst, prob = rows % S, M.indices.astype(np.int64), M.data
+    key = src * S + dst
+    pairs = np.unique(key)  # (state, successor), sorted by state, then successor
+    counts = np.bincount(pairs // S, minlength=S)
+    Wu = int(counts.max()) if S else 0
+    if Wu == 0 or A * Wu * S > ELL_PADDING_LIMIT * M.nnz or Wu * S + 1 >= 2**32:
+        return None
+    slot_of_pair = np.arange(pairs.size) - np.repeat(np.cumsum(counts) - counts, counts)
+    uidx = np.tile(np.arange(S, dtype=np.uint32), (Wu, 1))
+    uidx[slot_of_pair, pairs // S] = pairs % S
+    uP = np.zeros((A, Wu, S))
+    slot = slot_of_pair[np.searchsorted(pairs, key)]
+    np.add.at(uP, (rows // S, slot, src), prob)
+    flat = slot_of_pair * S + pairs // S  # c's slot of each (state, successor)
+    into = pairs % S
+    order = np.argsort(into, kind="stable")
+    t_counts = np.bincount(into, minlength=S)
+    Wt = int(t_counts.max())
+    if Wt * S > ELL_PADDING_LIMIT * pairs.size:
+        return None
+    t_slot = np.arange(pairs.size) - np.repeat(np.cumsum(t_counts) - t_counts, t_counts)
+    tidx = np.full((Wt, S), Wu * S, dtype=np.uint32)
+    tidx[t_slot, into[order]] = flat[order]
+    return uidx, uP, tidx
+
+
+def union_arrays(mdp: MDP):
+    """The successor-union form of ``T`` (:func:`_union`) and the flat ``[A*S]``
+    applicability, for the single-policy passes (fewer gathers than ELL where a state's
+    actions share their successors, as on grids: ``V_{t+1}`` is read once per successor,
+    not once per action and successor); ``None`` where it pads too much. Cached per MDP."""
+    if mdp not in _UNION_CACHE:
+        indptr, indices, data, applicable = mdp.csr_arrays()
+        S, A = mdp.n_states, mdp.n_actions
+        T = sp.csr_matrix((data, indices, indptr), shape=(len(indptr) - 1, S))
+        union = _union(T, S, A)
+        _UNION_CACHE[mdp] = None if union is None else (union, applicable.reshape(-1))
+    return _UNION_CACHE[mdp]
+
+
 def soft_backward(mdp: MDP, rewards: np.ndarray):
     """Soft value iteration on rewards ``[A, S, ...]``.
 
@@ -221,6 +272,18 @@ def soft_backward(mdp: MDP, rewards: np.ndarray):
 
 def _soft_kernel(mdp: MDP, rewards: np.ndarray, want_log: bool):
     H, A, S = mdp.horizon, mdp.n_actions, mdp.n_states
+    union = union_arrays(mdp) if rewards.ndim == 2 else None
+    if union is not None:
+        (uidx, uP, _), applicable = union
+        r = np.ascontiguousarray(rewards.reshape(-1), dtype=float)
+        pi = np.empty((H, A, S))  # numpy's allocator: see below
+        log_pi = np.empty((H, A, S) if want_log else (0, A * S))
+        V = np.empty((H + 1, S))
+        V[H] = 0.0
+        base = _kernels._masked(r, applicable)
+        args = (uidx, uP, base, pi.reshape(H, A * S), log_pi.reshape(-1, A * S), V, want_log)
+        _cooperate(_kernels._backward_union, args, H, A * S)
+        return pi, log_pi if want_log else None, V
     ell = ell_arrays(mdp) if rewards.ndim == 2 else None
     if ell is not None:
         (idx, dat), _, applicable = ell
@@ -278,6 +341,16 @@ def forward_occupancy(mdp: MDP, policy: np.ndarray, initial: np.ndarray) -> np.n
 
     ``policy`` is ``pi[t, a, s, ...]`` (probabilities), ``initial`` ``[S, ...]``.
     """
+    union = union_arrays(mdp) if compiled(mdp) and policy.ndim == 3 else None
+    if union is not None:
+        (_, uP, tidx), _ = union
+        H, A, S = policy.shape
+        pi = np.ascontiguousarray(policy.reshape(H, A * S), dtype=float)
+        d = np.array(initial, dtype=float).reshape(1, S)  # d_0, then each step's d_t
+        occ = np.zeros(A * S)
+        c = np.zeros((2, uP.shape[1] * S + 1))
+        _cooperate(_kernels._forward_union, (uP, tidx, pi, d, c, occ), H, A * S)
+        return occ.reshape(A, S)
     ell = ell_arrays(mdp) if compiled(mdp) and policy.ndim == 3 else None
     if ell is not None:
         H, A, S = policy.shape
