@@ -319,10 +319,11 @@ def summarise(
         pv = []
         for c in range(len(counts)):
             d = em[:, c] - me[:, c]
+            spread = d.std() > 1e-12 * max(1.0, np.abs(d).max())  # not round-off alone
             pv.append(
                 float(stats.ttest_rel(em[:, c], me[:, c]).pvalue)
-                if d.std() > 0
-                else (1.0 if d.mean() == 0 else 0.0)
+                if spread
+                else (1.0 if abs(d.mean()) <= 1e-12 * max(1.0, np.abs(d).max()) else 0.0)
             )
         doc["p_values"]["fixed"] = pv
     return doc

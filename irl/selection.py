@@ -30,9 +30,10 @@ from .validation import OptionTypeError
 #: a deterministic function of the state (a hard-optimal planner, the usual demonstrator) is
 #: fitted better and better by scaling the weights up, so without a ridge the likelihood has no
 #: finite maximiser and the weights returned are wherever the optimiser stopped: on the UAV
-#: grid the same ten trajectories give weights of norm 20 to 40, and different policies, from
-#: different restart seeds (``tests/test_l2_cv.py``); with a ridge of 0.001 every seed gives the
-#: same weights. A ridge of 0 can still be asked for (``l2=0``, or ``grid=`` here).
+#: grid (authors' setting, goal column hidden) ten trajectories give EM weights of norm 28 to
+#: 33 that differ by up to 3.3 between three restart seeds (``tests/test_l2_cv.py``); with a
+#: ridge of 0.001 every seed gives the same weights. A ridge of 0 can still be asked for
+#: (``l2=0``, or ``grid=`` here).
 L2_GRID: tuple[float, ...] = (0.001, 0.01, 0.1, 1.0, 10.0)
 #: Folds of ``l2="cv"`` (fewer when there are fewer trajectories).
 FOLDS = 5

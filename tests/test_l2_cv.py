@@ -129,3 +129,19 @@ def test_bad_options(hard_expert):
         cv_l2(fit, mdp, trajs, grid=(-1.0,))
     with pytest.raises(ValueError, match="folds"):
         cv_l2(fit, mdp, trajs, folds=1)
+
+
+@pytest.mark.parametrize("l2", [0.0, 0.001, 0.1])
+def test_weights_of_features_never_seen_are_exactly_their_minimiser(l2):
+    """MaxEnt ignoring the hidden steps (goal column hidden): the goal and penalty features
+    fire only there, so the dual does not depend on their weights. They are exactly the
+    start without a ridge and exactly 0 with one, not an optimiser's round-off, whose signs
+    would pick the learned policy's ties."""
+    mdp = uav.make_mdp(setting="authors")
+    trajs, *_ = uav.demonstrations(10, "fixed", seed=0, setting="authors", mdp=mdp)
+    visible = np.ones((uav.N_STATES, uav.N_ACTIONS), dtype=bool)
+    visible[list(uav.FOREST)] = False
+    init = np.array([0.3, 0.5, 0.2])
+    w = maxent_irl(mdp, trajs, visible=visible, init=init, l2=l2).weights
+    np.testing.assert_array_equal(w[1:], init[1:] if l2 == 0 else 0.0)
+    assert w[0] != init[0]  # the movement weight is learned

@@ -44,9 +44,9 @@ def test_a_em_coincides_with_maxent_without_occlusion(ile):
 
 def test_b_maxent_stays_high_em_goes_to_zero(ile):
     em, me = ile["fixed"]["em"].mean(axis=0), ile["fixed"]["maxent"].mean(axis=0)
-    # MaxEnt keeps its random start for the goal and penalty weights: about half the runs
-    # head for the penalty (ILE 266.6), whatever the data
-    assert me[-1] > 40.0
+    # the goal and penalty weights get no gradient: under the ridge they are 0, the reward is
+    # the movement weight alone (ILE 30.29 where it is positive), whatever the data
+    assert me[-1] > 25.0
     assert em[-1] < 0.1 * me[-1]  # EM ends near 0 on MaxEnt's scale
     assert em[-1] <= em[0]
 
@@ -155,3 +155,19 @@ def test_authors_default_is_cv_and_one_trajectory_gets_the_smallest_ridge():
     res = fig.run_one(0, 0, (1, 2), ("fixed",), restarts=2, methods=("em",))
     assert res["l2"]["fixed"]["em"][0] == min(L2_GRID)  # cv needs two trajectories
     assert res["l2"]["fixed"]["em"][1] in L2_GRID
+
+
+def test_p_value_of_a_difference_constant_up_to_round_off():
+    """MaxEnt at one ILE in every run, EM at 0: the paired differences are constant up to
+    round-off, so p is 0 exactly (no t-test on a zero variance, no precision warning)."""
+    import warnings
+
+    em = np.zeros((5, 2))
+    me = np.full((5, 2), 30.29)
+    me[1, 0] += 1e-14
+    me[:, 1] = [1.0, 2.0, 3.0, 4.0, 6.0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        doc = fig.summarise({"fixed": {"em": em, "maxent": me}}, (10, 20), 5, 0)
+    p = doc["p_values"]["fixed"]
+    assert p[0] == 0.0 and 0.0 < p[1] < 0.05
