@@ -254,13 +254,13 @@ def _pass_buffers(mdp: MDP, threads: int):
             np.zeros(A * S), sync(), sync())  # fmt: skip
 
 
-def roofline(mdp: MDP, measured: float, threads: int = 1) -> tuple[str, str]:
+def roofline(mdp: MDP, threads: int = 1) -> tuple[str, str]:
     """What one pass (:func:`one_pass`, on the successor-union form) costs on this machine in
     ``threads`` threads: its bytes at the streaming bandwidth measured here in that many
     threads (arrays of one step's size); its loops, the same kernels on a 256-state grid whose
     tables and policy stay in cache, per state and step, run in that many threads at once;
     and the same kernels on this MDP into buffers allocated and touched beforehand (the pass
-    without fresh memory); against ``measured`` (s)."""
+    without fresh memory), taking turns with the whole pass (:func:`one_pass`)."""
     union = planning.union_arrays(mdp)
     if union is None:
         return "  (transitions not in the union form: no roofline)", ""
@@ -294,7 +294,9 @@ def roofline(mdp: MDP, measured: float, threads: int = 1) -> tuple[str, str]:
         _in_threads(threads, lambda i: _warm_pass(mdp, base, bufs, threads, i))
 
     run()
-    t_warm = interleaved({"w": run}, 5 if S > 10_000 else 20)["w"]
+    whole = with_threads(threads, lambda: one_pass(mdp, w), always=True)
+    t = interleaved({"w": run, "p": whole}, 5 if S > 10_000 else 20)
+    t_warm, measured = t["w"], t["p"]
     t_mem = H * step / bandwidth
     t_cpu = H * S * per_state_step / threads
     work = (
@@ -305,8 +307,8 @@ def roofline(mdp: MDP, measured: float, threads: int = 1) -> tuple[str, str]:
         f"{threads} thread{'s' if threads > 1 else ''}: {bandwidth / 1e9:.1f} GB/s (a + b) -> "
         f"{t_mem * 1e3:.1f} ms; loops in cache {per_state_step * 1e9:.1f} ns per state and "
         f"step -> {t_cpu * 1e3:.1f} ms; bound {max(t_mem, t_cpu) * 1e3:.1f} ms (overlapped) to "
-        f"{(t_mem + t_cpu) * 1e3:.1f} ms (not); the kernels into buffers touched beforehand "
-        f"{t_warm * 1e3:.1f} ms; measured {measured * 1e3:.1f} ms"
+        f"{(t_mem + t_cpu) * 1e3:.1f} ms (not); taking turns: the kernels into buffers touched "
+        f"beforehand {t_warm * 1e3:.1f} ms, the whole pass {measured * 1e3:.1f} ms"
     )
     return work, bounds
 
@@ -432,14 +434,14 @@ def run(args) -> int:
                  f"{fmt(t['rebuilt_n']):>11} {fmt(t_np)} {fmt(t_ref):>12}")  # fmt: skip
         print(f"{mdp.n_states:>7}{mark} {times} {ratio} {t['ours'] / t['ours_n']:6.2f}x "
               f"{t['ell'] / t['ours']:7.2f}x")
-        work, bounds = roofline(mdp, t["ours"])
-        bounds_n = roofline(mdp, t["ours_n"], N)[1]
+        work, bounds = roofline(mdp)
+        bounds_n = roofline(mdp, N)[1]
         lines.append(f"{mdp.n_states:>8}: {work}\n{'':>10}{bounds}\n{'':>10}{bounds_n}")
     print("\nprofile of ours (stored policy, successor-union form): bytes and work per pass, and")
     print("the time they need at the bandwidth and the loop throughput measured now, in one")
     print(f"thread and in {N} at once; the larger of memory and loop time if they overlap")
-    print("fully, their sum if not; and the same kernels without fresh memory (the rest of the")
-    print("measured time is the first touch of the new policy array, page faults)")
+    print("fully, their sum if not; and, taking turns, the same kernels without fresh memory")
+    print("and the whole pass (their difference: allocating and first touching its arrays)")
     print("\n".join(lines))
 
     B = 10

@@ -171,3 +171,14 @@ def test_actions_with_their_own_successors_keep_the_ell_form():
 def test_the_random_sparse_mdps_of_the_ell_tests_stay_on_ell():
     """The ELL kernel tests run on MDPs whose actions rarely share successors."""
     assert union_arrays(sparse_mdp(11, S=300)) is None
+
+
+def test_the_bench_profiles_the_union_pass():
+    """``emirl bench irl``'s profile on a small grid: the union form's work (4 successors per
+    state both ways: 800 gathers per step at 100 states), in one and in two threads."""
+    from experiments.bench_irl import gridworld, roofline
+
+    mdp = gridworld(100, 5)
+    work, bounds = roofline(mdp)
+    assert "800 gathers" in work and "1 thread:" in bounds and "the whole pass" in bounds
+    assert "2 threads:" in roofline(mdp, 2)[1]
