@@ -319,11 +319,11 @@ def summarise(
         pv = []
         for c in range(len(counts)):
             d = em[:, c] - me[:, c]
-            spread = d.std() > 1e-12 * max(1.0, np.abs(d).max())  # not round-off alone
+            round_off = 1e-12 * max(1.0, np.abs(d).max())
             pv.append(
                 float(stats.ttest_rel(em[:, c], me[:, c]).pvalue)
-                if spread
-                else (1.0 if abs(d.mean()) <= 1e-12 * max(1.0, np.abs(d).max()) else 0.0)
+                if d.std() > round_off  # not a constant difference
+                else (1.0 if abs(d.mean()) <= round_off else 0.0)
             )
         doc["p_values"]["fixed"] = pv
     return doc

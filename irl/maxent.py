@@ -155,9 +155,9 @@ def solve_dual(
                         memory_budget)
     if first is not None and first[1].all():
         W, _, nit, nfev = first
-        W = _pin_unseen(mdp, W, mu, w0, l2)
-        return W, OptimizeResult(x=W.ravel(), success=True, nit=nit, nfev=nfev,
-                                 message="Newton: every gradient entry below tol")
+        res = OptimizeResult(success=True, nit=nit, nfev=nfev,
+                             message="Newton: every gradient entry below tol")
+        return _pin_unseen(mdp, W, mu, w0, l2, res)
     rest = np.arange(B) if first is None else np.flatnonzero(~first[1])
     n = len(rest)
     mu_r, q0_r = mu[rest], q0[:, rest]
@@ -175,31 +175,27 @@ def solve_dual(
         options={"gtol": tol, "ftol": 1e-15, "maxiter": maxiter, "maxcor": 20},
     )
     if first is None:
-        W = _pin_unseen(mdp, res.x.reshape(B, K), mu, w0, l2)
-        res.x = W.ravel()
-        return W, res
+        return _pin_unseen(mdp, res.x.reshape(B, K), mu, w0, l2, res)
     W = first[0]
     W[rest] = res.x.reshape(n, K)
-    W = _pin_unseen(mdp, W, mu, w0, l2)
-    res.x = W.ravel()
     res.nit += first[2]
     res.nfev += first[3]
-    return W, res
+    return _pin_unseen(mdp, W, mu, w0, l2, res)
 
 
-def _pin_unseen(mdp: MDP, W, mu, w0, l2):
-    """``W`` with the weights of features that fire nowhere in ``mdp`` (every entry 0, as
-    the hidden features of a masked MDP) and have target 0 set to their exact minimiser:
-    the dual does not depend on them, so it is 0 under a ridge and the start without one.
-    An optimiser stops short of that 0 by round-off-sized amounts whose signs would then
-    decide the learned policy's ties."""
-    unseen = ~np.any(mdp.features_flat != 0, axis=0)
-    if not unseen.any():
-        return W
+def _pin_unseen(mdp: MDP, W, mu, w0, l2, res):
+    """``(W, res)`` of :func:`solve_dual`, with the weights of features that fire nowhere in
+    ``mdp`` (every entry 0, as the hidden features of a masked MDP) and have target 0 set to
+    their exact minimiser (``res.x`` too): the dual does not depend on them, so it is 0 under
+    a ridge and the start without one. An optimiser stops short of that 0 by round-off-sized
+    amounts whose signs would then decide the learned policy's ties."""
     W = np.array(W, dtype=float)
-    pin = unseen[None, :] & (mu == 0)
-    W[pin] = 0.0 if l2 > 0 else w0[pin]
-    return W
+    unseen = ~np.any(mdp.features_flat != 0, axis=0)
+    if unseen.any():
+        pin = unseen[None, :] & (mu == 0)
+        W[pin] = 0.0 if l2 > 0 else w0[pin]
+    res.x = W.ravel()
+    return W, res
 
 
 #: ``solve_dual(newton=True)`` tries Newton's method when there are at most this many

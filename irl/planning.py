@@ -174,6 +174,19 @@ ELL_PADDING_LIMIT = 2.0
 _ELL_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
+def _ranks(counts: np.ndarray) -> np.ndarray:
+    """Each entry's position within its group, for entries sorted by group whose groups have
+    ``counts`` entries each (the padded slot it takes)."""
+    return np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+
+
+def _transitions_csr(mdp: MDP) -> tuple[sp.csr_matrix, np.ndarray]:
+    """``T`` as CSR with rows ``a*S + s``, and the flat ``[A*S]`` applicability."""
+    indptr, indices, data, applicable = mdp.csr_arrays()
+    T = sp.csr_matrix((data, indices, indptr), shape=(len(indptr) - 1, mdp.n_states))
+    return T, applicable.reshape(-1)
+
+
 def _ell(M: sp.csr_matrix):
     """``(idx uint32 [n, W], dat float64 [n, W])``: ``M`` with every row padded to the
     longest (padding: column 0, weight 0), the form of :func:`irl._kernels.soft_backward_ell`,
@@ -183,7 +196,7 @@ def _ell(M: sp.csr_matrix):
     W = int(counts.max()) if n else 0
     if W == 0 or W * n > ELL_PADDING_LIMIT * M.nnz or M.shape[1] >= 2**32:
         return None
-    slot = np.arange(M.nnz) - np.repeat(M.indptr[:-1], counts)
+    slot = _ranks(counts)
     rows = np.repeat(np.arange(n), counts)
     idx = np.zeros((n, W), dtype=np.uint32)
     dat = np.zeros((n, W))
@@ -197,12 +210,9 @@ def ell_arrays(mdp: MDP):
     ``[A*S]`` applicability, for the single-reward kernels; ``None`` where either pads too
     much (then the CSR kernels run). Cached per MDP."""
     if mdp not in _ELL_CACHE:
-        indptr, indices, data, applicable = mdp.csr_arrays()
-        T = sp.csr_matrix((data, indices, indptr), shape=(len(indptr) - 1, mdp.n_states))
+        T, applicable = _transitions_csr(mdp)
         fwd, back = _ell(T), _ell(T.T.tocsr())
-        _ELL_CACHE[mdp] = (
-            None if fwd is None or back is None else (fwd, back, applicable.reshape(-1))
-        )
+        _ELL_CACHE[mdp] = None if fwd is None or back is None else (fwd, back, applicable)
     return _ELL_CACHE[mdp]
 
 
@@ -224,7 +234,7 @@ def _union(M: sp.csr_matrix, S: int, A: int):
     Wu = int(counts.max()) if S else 0
     if Wu == 0 or A * Wu * S > ELL_PADDING_LIMIT * M.nnz or Wu * S + 1 >= 2**32:
         return None
-    slot_of_pair = np.arange(pairs.size) - np.repeat(np.cumsum(counts) - counts, counts)
+    slot_of_pair = _ranks(counts)
     uidx = np.tile(np.arange(S, dtype=np.uint32), (Wu, 1))
     uidx[slot_of_pair, pairs // S] = pairs % S
     uP = np.zeros((A, Wu, S))
@@ -237,7 +247,7 @@ def _union(M: sp.csr_matrix, S: int, A: int):
     Wt = int(t_counts.max())
     if Wt * S > ELL_PADDING_LIMIT * pairs.size:
         return None
-    t_slot = np.arange(pairs.size) - np.repeat(np.cumsum(t_counts) - t_counts, t_counts)
+    t_slot = _ranks(t_counts)
     tidx = np.full((Wt, S), Wu * S, dtype=np.uint32)
     tidx[t_slot, into[order]] = flat[order]
     return uidx, uP, tidx
@@ -249,11 +259,9 @@ def union_arrays(mdp: MDP):
     actions share their successors, as on grids: ``V_{t+1}`` is read once per successor,
     not once per action and successor); ``None`` where it pads too much. Cached per MDP."""
     if mdp not in _UNION_CACHE:
-        indptr, indices, data, applicable = mdp.csr_arrays()
-        S, A = mdp.n_states, mdp.n_actions
-        T = sp.csr_matrix((data, indices, indptr), shape=(len(indptr) - 1, S))
-        union = _union(T, S, A)
-        _UNION_CACHE[mdp] = None if union is None else (union, applicable.reshape(-1))
+        T, applicable = _transitions_csr(mdp)
+        union = _union(T, mdp.n_states, mdp.n_actions)
+        _UNION_CACHE[mdp] = None if union is None else (union, applicable)
     return _UNION_CACHE[mdp]
 
 
@@ -273,20 +281,9 @@ def soft_backward(mdp: MDP, rewards: np.ndarray):
 def _soft_kernel(mdp: MDP, rewards: np.ndarray, want_log: bool):
     H, A, S = mdp.horizon, mdp.n_actions, mdp.n_states
     union = union_arrays(mdp) if rewards.ndim == 2 else None
-    if union is not None:
-        (uidx, uP, _), applicable = union
-        r = np.ascontiguousarray(rewards.reshape(-1), dtype=float)
-        pi = np.empty((H, A, S))  # numpy's allocator: see below
-        log_pi = np.empty((H, A, S) if want_log else (0, A * S))
-        V = np.empty((H + 1, S))
-        V[H] = 0.0
-        base = _kernels._masked(r, applicable)
-        args = (uidx, uP, base, pi.reshape(H, A * S), log_pi.reshape(-1, A * S), V, want_log)
-        _cooperate(_kernels._backward_union, args, H, A * S)
-        return pi, log_pi if want_log else None, V
-    ell = ell_arrays(mdp) if rewards.ndim == 2 else None
-    if ell is not None:
-        (idx, dat), _, applicable = ell
+    ell = ell_arrays(mdp) if rewards.ndim == 2 and union is None else None
+    if union is not None or ell is not None:
+        applicable = union[1] if union is not None else ell[2]
         r = np.ascontiguousarray(rewards.reshape(-1), dtype=float)
         # allocated by numpy, which asks the OS for transparent huge pages on large arrays
         # (fewer page faults than numba's allocator, where the OS grants them)
@@ -294,9 +291,13 @@ def _soft_kernel(mdp: MDP, rewards: np.ndarray, want_log: bool):
         log_pi = np.empty((H, A, S) if want_log else (0, A * S))
         V = np.empty((H + 1, S))
         V[H] = 0.0
-        base = _kernels._masked(r, applicable)
-        args = (idx, dat, base, pi.reshape(H, A * S), log_pi.reshape(-1, A * S), V, want_log, True)
-        _cooperate(_kernels._backward_ell, args, H, A * S)
+        out = (_kernels._masked(r, applicable), pi.reshape(H, A * S), log_pi.reshape(-1, A * S),
+               V, want_log)  # fmt: skip
+        if union is not None:
+            kernel, args = _kernels._backward_union, union[0][:2] + out
+        else:
+            kernel, args = _kernels._backward_ell, ell[0] + out + (True,)
+        _cooperate(kernel, args, H, A * S)
         return pi, log_pi if want_log else None, V
     r = np.ascontiguousarray(rewards.reshape(A, S, -1), dtype=float)
     indptr, indices, data, applicable = mdp.csr_arrays()
@@ -341,24 +342,21 @@ def forward_occupancy(mdp: MDP, policy: np.ndarray, initial: np.ndarray) -> np.n
 
     ``policy`` is ``pi[t, a, s, ...]`` (probabilities), ``initial`` ``[S, ...]``.
     """
-    union = union_arrays(mdp) if compiled(mdp) and policy.ndim == 3 else None
-    if union is not None:
-        (_, uP, tidx), _ = union
+    single = compiled(mdp) and policy.ndim == 3
+    union = union_arrays(mdp) if single else None
+    ell = ell_arrays(mdp) if single and union is None else None
+    if union is not None or ell is not None:
         H, A, S = policy.shape
         pi = np.ascontiguousarray(policy.reshape(H, A * S), dtype=float)
         d = np.array(initial, dtype=float).reshape(1, S)  # d_0, then each step's d_t
         occ = np.zeros(A * S)
-        c = np.zeros((2, uP.shape[1] * S + 1))
-        _cooperate(_kernels._forward_union, (uP, tidx, pi, d, c, occ), H, A * S)
-        return occ.reshape(A, S)
-    ell = ell_arrays(mdp) if compiled(mdp) and policy.ndim == 3 else None
-    if ell is not None:
-        H, A, S = policy.shape
-        pi = np.ascontiguousarray(policy.reshape(H, A * S), dtype=float)
-        d = np.array(initial, dtype=float).reshape(1, S)  # d_0, then each step's d_t
-        occ = np.zeros(A * S)
-        args = (*ell[1], pi, d, np.empty((2, A * S)), occ)
-        _cooperate(_kernels._forward_ell, args, H, A * S)
+        if union is not None:
+            _, uP, tidx = union[0]
+            c = np.zeros((2, uP.shape[1] * S + 1))  # what each state sends, by parity
+            kernel, args = _kernels._forward_union, (uP, tidx, pi, d, c, occ)
+        else:
+            kernel, args = _kernels._forward_ell, (*ell[1], pi, d, np.empty((2, A * S)), occ)
+        _cooperate(kernel, args, H, A * S)
         return occ.reshape(A, S)
     if compiled(mdp):
         shape = policy.shape[1:]

@@ -31,7 +31,16 @@ def sparse_mdp(seed, S, A=3, H=7, K=4, mask=False, scale=1.0):
         rows += [i] * k
         cols += list(nxt)
         vals += list(p / p.sum())
-    T = sp.csr_matrix((vals, (rows, cols)), shape=(S * A, S))
+    return mdp_around(rng, sp.csr_matrix((vals, (rows, cols)), shape=(S * A, S)), H, K,
+                      mask, scale)  # fmt: skip
+
+
+def mdp_around(rng, T, H, K, mask, scale):
+    """An MDP on the sparse transitions ``T`` (rows ``s*A + a``): random features of size
+    ``scale``, with ``mask`` a random applicability (every state keeps an action), and a
+    random start."""
+    S = T.shape[1]
+    A = T.shape[0] // S
     F = scale * rng.normal(size=(S, A, K))
     applicable = None
     if mask:

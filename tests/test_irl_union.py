@@ -21,7 +21,7 @@ from irl.planning import (
     union_arrays,
 )
 
-from .test_irl_kernels import sparse_mdp
+from .test_irl_kernels import mdp_around, sparse_mdp
 
 
 def shared_mdp(seed, S, A=4, H=7, K=5, mask=False, scale=1.0, gaps=0.15):
@@ -42,13 +42,7 @@ def shared_mdp(seed, S, A=4, H=7, K=5, mask=False, scale=1.0, gaps=0.15):
             vals += list(p / p.sum())
     T = sp.csr_matrix((vals, (rows, cols)), shape=(S * A, S))
     T.eliminate_zeros()
-    applicable = None
-    if mask:
-        applicable = rng.random((S, A)) < 0.6
-        applicable[np.arange(S), rng.integers(0, A, S)] = True
-    p0 = rng.random(S)
-    F = scale * rng.normal(size=(S, A, K))
-    return MDP(T, F, p0 / p0.sum(), H, applicable=applicable)
+    return mdp_around(rng, T, H, K, mask, scale)
 
 
 SETUPS = [
