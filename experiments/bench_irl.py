@@ -136,10 +136,10 @@ def with_threads(n: int, fn, *, always: bool = False):
     return run
 
 
-def one_pass(mdp: MDP, w) -> None:
+def one_pass(mdp: MDP, w, out=None) -> None:
     """Ours: soft backward + forward occupancy (the compiled kernels on sparse transitions),
-    the ``[H, A, S]`` policy stored between the two."""
-    pi, _ = soft_backward_probs(mdp, rewards(mdp, w))
+    the ``[H, A, S]`` policy stored between the two (in ``out`` if given)."""
+    pi, _ = soft_backward_probs(mdp, rewards(mdp, w), out=out)
     forward_occupancy(mdp, pi, mdp.initial)
 
 
@@ -228,10 +228,11 @@ def _stream_bandwidth(n_bytes: int, threads: int = 1) -> float:
 def _warm_pass(mdp: MDP, base, bufs, threads: int, me: int) -> None:
     """The stored-policy pass's two kernels (union form) into the preallocated ``bufs``: no
     allocation, no first touch of fresh memory."""
-    (uidx, uP, tidx), _ = planning.union_arrays(mdp)
+    (uidx, uP, tidx, runs), _ = planning.union_arrays(mdp)
     pi, V, d, c, occ, sync_b, sync_f = bufs
-    _kernels._backward_union(uidx, uP, base, pi, pi[:0], V, False, sync_b, me, threads)
-    _kernels._forward_union(uP, tidx, pi, d, c, occ, sync_f, me, threads)
+    _kernels._backward_union(uidx, uP, runs, base, pi, pi[:0], V, False, True, sync_b, me,
+                             threads)
+    _kernels._forward_union(uP, runs, tidx, pi, d, c, occ, sync_f, me, threads)
 
 
 def _reset(mdp: MDP, bufs):
@@ -245,7 +246,7 @@ def _reset(mdp: MDP, bufs):
 
 
 def _pass_buffers(mdp: MDP, threads: int):
-    (uidx, uP, _), _ = planning.union_arrays(mdp)
+    (uidx, uP, _, _), _ = planning.union_arrays(mdp)
     H, A, S = mdp.horizon, mdp.n_actions, mdp.n_states
     V = np.empty((H + 1, S))
     V[H] = 0.0
@@ -264,14 +265,16 @@ def roofline(mdp: MDP, threads: int = 1) -> tuple[str, str]:
     union = planning.union_arrays(mdp)
     if union is None:
         return "  (transitions not in the union form: no roofline)", ""
-    (uidx, uP, tidx), _ = union
+    (uidx, uP, tidx, runs), _ = union
     H, A, S = mdp.horizon, mdp.n_actions, mdp.n_states
     Wu = uidx.shape[0]
     gathers = uidx.size + tidx.size  # scattered reads per step: V, then c
     fmas = 2 * uP.size  # contiguous multiply-adds per step: Q, then c
-    # bytes per step: the probabilities read by both passes; both index tables; the policy
-    # written, then read; the forward's occupancy (read and written) and c (written, read)
-    step = 8 * 2 * uP.size + 4 * gathers + 8 * A * S * (2 + 2) + 8 * 2 * Wu * S
+    # bytes per step: the probabilities read by both passes (uP, or in runs only the run
+    # tables); both index tables; the policy written, then read; the forward's occupancy
+    # (read and written) and c (written, read)
+    probs = 8 * uP.size if runs[0].size == 0 else sum(a.nbytes for a in runs)
+    step = 2 * probs + 4 * gathers + 8 * A * S * (2 + 2) + 8 * 2 * Wu * S
     bandwidth = _stream_bandwidth(step, threads)
     w = np.linspace(-1, 1, mdp.n_features)
 
@@ -280,6 +283,9 @@ def roofline(mdp: MDP, threads: int = 1) -> tuple[str, str]:
         return _kernels._masked(np.ascontiguousarray(rewards(m, w).reshape(-1)), app)
 
     small = gridworld(256, H)
+    (su, sP, st, _), sapp = planning.union_arrays(small)  # in the same form as mdp's:
+    same_form = planning._runs(sP, min_length=1 if runs[0].size else np.inf)  # runs or uP
+    planning._UNION_CACHE[small] = ((su, sP, st, same_form), sapp)
     own = [(base_of(small), _pass_buffers(small, 1)) for _ in range(threads)]
     def alone(i):
         _reset(small, own[i][1])
@@ -402,24 +408,29 @@ def run(args) -> int:
           f"passes use {planning.get_threads()} threads by default (irl.planning.set_threads)")
     print("ELL: ours on the padded-row form the union form replaced (every action gathers its")
     print("own successors' values), the same MDP; ELL/ours: its time over ours, in one thread")
-    head = (f"{'states':>8} {'ours 1t':>10} {f'ours {N}t':>10} {'ELL 1t':>10} {'rebuilt 1t':>10} "
-            f"{f'rebuilt {N}t':>11} {'numpy ms':>10} {'textbook ms':>12}")  # fmt: skip
+    print(f"reused {N}t: ours in {N} threads writing the policy into the same array each pass "
+          "(soft_backward_probs(..., out=)), not a new one")  # fmt: skip
+    head = (f"{'states':>8} {'ours 1t':>10} {f'ours {N}t':>10} {f'reused {N}t':>10} "
+            f"{'ELL 1t':>10} {'rebuilt 1t':>10} {f'rebuilt {N}t':>11} {'numpy ms':>10} "
+            f"{'textbook ms':>12}")  # fmt: skip
     print(f"{head} {'textbook/ours':>14} {f'1t/{N}t':>7} {'ELL/ours':>8}")
     lines = []
     for n in args.sizes:
         mdp = gridworld(n, args.horizon)
         ell_mdp = gridworld(n, args.horizon)
         planning._UNION_CACHE[ell_mdp] = None  # planned on the ELL form
+        policy = np.empty((mdp.horizon, mdp.n_actions, mdp.n_states))  # reused by "reused"
         fns = {
             "ours": one(lambda m=mdp: one_pass(m, w)),
             "ours_n": many(lambda m=mdp: one_pass(m, w)),
+            "reused_n": many(lambda m=mdp, b=policy: one_pass(m, w, b)),
             "ell": one(lambda m=ell_mdp: one_pass(m, w)),
             "rebuilt": one(lambda m=mdp: rebuilt_pass(m, w)),
             "rebuilt_n": many(lambda m=mdp: rebuilt_pass(m, w)),
         }
         for fn in fns.values():  # compile (or load the cache) outside the timing
             fn()
-        t = interleaved(fns, 20)
+        t = interleaved(fns, 200)  # up to 10 s: more rounds, more chances of a quiet one
         t_np = best_time(lambda m=mdp: numpy_pass(m, w))
         t_ref = None
         if n <= DENSE_LIMIT:
@@ -430,8 +441,9 @@ def run(args) -> int:
             )
         ratio = f"{t_ref / t['ours']:13.1f}x" if t_ref else f"{'-':>14}"
         mark = "*" if mdp.n_actions * mdp.n_states >= planning.THREADS_MIN_ENTRIES else " "
-        times = (f"{fmt(t['ours'])} {fmt(t['ours_n'])} {fmt(t['ell'])} {fmt(t['rebuilt'])} "
-                 f"{fmt(t['rebuilt_n']):>11} {fmt(t_np)} {fmt(t_ref):>12}")  # fmt: skip
+        times = (f"{fmt(t['ours'])} {fmt(t['ours_n'])} {fmt(t['reused_n'])} {fmt(t['ell'])} "
+                 f"{fmt(t['rebuilt'])} {fmt(t['rebuilt_n']):>11} {fmt(t_np)} "
+                 f"{fmt(t_ref):>12}")  # fmt: skip
         print(f"{mdp.n_states:>7}{mark} {times} {ratio} {t['ours'] / t['ours_n']:6.2f}x "
               f"{t['ell'] / t['ours']:7.2f}x")
         work, bounds = roofline(mdp)

@@ -220,12 +220,13 @@ _UNION_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _union(M: sp.csr_matrix, S: int, A: int):
-    """``(uidx uint32 [Wu, S], uP [A, Wu, S], tidx uint32 [Wt, S])`` for transitions ``M``
+    """``(uidx uint32 [Wu, S], uP [A, Wu, S], tidx uint32 [Wt, S], runs)`` for transitions ``M``
     (rows ``a*S + s``): each state's successors over all its actions, once (``uidx``, padded
     with the state itself at probability 0), every action's probability of each (``uP``),
     and for every state ``s'`` the slots ``k*S + s`` of ``c [Wu*S + 1]`` that send to it
-    (``tidx``, padded with the zero slot ``Wu*S``); ``None`` when ``uP`` would pad the
-    transitions more than :data:`ELL_PADDING_LIMIT`."""
+    (``tidx``, padded with the zero slot ``Wu*S``), and the runs of states sharing their
+    probabilities (:func:`_runs`); ``None`` when ``uP`` would pad the transitions more than
+    :data:`ELL_PADDING_LIMIT`."""
     rows = np.repeat(np.arange(A * S), np.diff(M.indptr))
     src, dst, prob = rows % S, M.indices.astype(np.int64), M.data
     key = src * S + dst
@@ -250,7 +251,28 @@ def _union(M: sp.csr_matrix, S: int, A: int):
     t_slot = _ranks(t_counts)
     tidx = np.full((Wt, S), Wu * S, dtype=np.uint32)
     tidx[t_slot, into[order]] = flat[order]
-    return uidx, uP, tidx
+    return uidx, uP, tidx, _runs(uP, RUN_MIN_LENGTH)
+
+
+#: The union kernels take runs of consecutive states sharing their probabilities (a grid's
+#: interior rows) with the probabilities as constants when the runs are this long on average
+#: (``emirl bench irl``: at 1 024 grid states, runs of 10.7 on average, they are no faster)
+RUN_MIN_LENGTH = 32
+
+
+def _runs(uP: np.ndarray, min_length: float = RUN_MIN_LENGTH):
+    """``(starts int64 [R+1], pattern int64 [R], patterns [P, A, Wu])``: the runs of
+    consecutive states whose probabilities ``uP[:, :, s]`` are the same, run ``r`` being
+    states ``starts[r] .. starts[r+1]`` with ``patterns[pattern[r]]``; empty arrays when the
+    runs are shorter than ``min_length`` on average."""
+    A, Wu, S = uP.shape
+    per_state = uP.reshape(A * Wu, S).T
+    starts = np.flatnonzero(np.r_[True, np.any(per_state[1:] != per_state[:-1], axis=1)])
+    if S < min_length * starts.size:
+        return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64), np.empty((0, A, Wu))
+    patterns, pattern = np.unique(per_state[starts], axis=0, return_inverse=True)
+    return (np.r_[starts, S].astype(np.int64), pattern.reshape(-1).astype(np.int64),
+            np.ascontiguousarray(patterns.reshape(-1, A, Wu)))  # fmt: skip
 
 
 def union_arrays(mdp: MDP):
@@ -278,7 +300,7 @@ def soft_backward(mdp: MDP, rewards: np.ndarray):
     return soft_backward_numpy(mdp, rewards)
 
 
-def _soft_kernel(mdp: MDP, rewards: np.ndarray, want_log: bool):
+def _soft_kernel(mdp: MDP, rewards: np.ndarray, want_log: bool, out=None):
     H, A, S = mdp.horizon, mdp.n_actions, mdp.n_states
     union = union_arrays(mdp) if rewards.ndim == 2 else None
     ell = ell_arrays(mdp) if rewards.ndim == 2 and union is None else None
@@ -287,14 +309,15 @@ def _soft_kernel(mdp: MDP, rewards: np.ndarray, want_log: bool):
         r = np.ascontiguousarray(rewards.reshape(-1), dtype=float)
         # allocated by numpy, which asks the OS for transparent huge pages on large arrays
         # (fewer page faults than numba's allocator, where the OS grants them)
-        pi = np.empty((H, A, S))
+        pi = np.empty((H, A, S)) if out is None else out
         log_pi = np.empty((H, A, S) if want_log else (0, A * S))
         V = np.empty((H + 1, S))
         V[H] = 0.0
         out = (_kernels._masked(r, applicable), pi.reshape(H, A * S), log_pi.reshape(-1, A * S),
                V, want_log)  # fmt: skip
         if union is not None:
-            kernel, args = _kernels._backward_union, union[0][:2] + out
+            uidx, uP, _, runs = union[0]
+            kernel, args = _kernels._backward_union, (uidx, uP, runs) + out + (True,)
         else:
             kernel, args = _kernels._backward_ell, ell[0] + out + (True,)
         _cooperate(kernel, args, H, A * S)
@@ -308,14 +331,30 @@ def _soft_kernel(mdp: MDP, rewards: np.ndarray, want_log: bool):
     )
 
 
-def soft_backward_probs(mdp: MDP, rewards: np.ndarray):
+def soft_backward_probs(mdp: MDP, rewards: np.ndarray, out: np.ndarray | None = None):
     """:func:`soft_backward` returning the policy as probabilities ``pi [H, A, S, ...]``
-    (0 where inapplicable) and ``V``; what the forward passes use."""
+    (0 where inapplicable) and ``V``; what the forward passes use.
+
+    ``out``: a C-contiguous ``float64`` array of the policy's shape to write it into (and
+    return), so that repeated passes reuse one array instead of allocating and first
+    touching a new one each time (``emirl bench irl`` times both).
+    """
+    shape = (mdp.horizon,) + np.shape(rewards)
+    if out is not None and (
+        not isinstance(out, np.ndarray) or out.dtype != np.float64 or out.shape != shape
+        or not out.flags.c_contiguous or not out.flags.writeable
+    ):  # fmt: skip
+        got = (f"{out.dtype} {out.shape}" if isinstance(out, np.ndarray) else type(out).__name__)
+        raise ValueError(
+            f"out must be a writeable C-contiguous float64 array of shape {shape}, got {got}"
+        )
     if compiled(mdp):
-        pi, _, V = _soft_kernel(mdp, rewards, False)
-        return pi, V
+        pi, _, V = _soft_kernel(mdp, rewards, False, out)
+        if out is not None and pi is not out:
+            out[...] = pi
+        return (pi if out is None else out), V
     log_pi, V = soft_backward_numpy(mdp, rewards)
-    return np.exp(log_pi), V
+    return np.exp(log_pi, out=out), V
 
 
 def soft_backward_numpy(mdp: MDP, rewards: np.ndarray):
@@ -351,9 +390,9 @@ def forward_occupancy(mdp: MDP, policy: np.ndarray, initial: np.ndarray) -> np.n
         d = np.array(initial, dtype=float).reshape(1, S)  # d_0, then each step's d_t
         occ = np.zeros(A * S)
         if union is not None:
-            _, uP, tidx = union[0]
+            _, uP, tidx, runs = union[0]
             c = np.zeros((2, uP.shape[1] * S + 1))  # what each state sends, by parity
-            kernel, args = _kernels._forward_union, (uP, tidx, pi, d, c, occ)
+            kernel, args = _kernels._forward_union, (uP, runs, tidx, pi, d, c, occ)
         else:
             kernel, args = _kernels._forward_ell, (*ell[1], pi, d, np.empty((2, A * S)), occ)
         _cooperate(kernel, args, H, A * S)
@@ -473,10 +512,10 @@ def soft_solution(mdp: MDP, weights: np.ndarray, initial: np.ndarray, memory_bud
     ``weights`` ``[K]`` (``initial`` ``[S]``) or a batch ``[B, K]`` (``initial`` ``[S, B]``);
     the counts are ``[K]`` or ``[B, K]``. Where the transitions have an ELL form, a batch is
     planned restart by restart (``emirl bench irl`` compares this with the batched CSR
-    kernels), and a policy larger than ``memory_budget`` bytes is not stored: only ``V`` is,
-    and the forward pass rebuilds the policy. Otherwise a batch is planned in chunks of
-    restarts whose policies fit ``memory_budget``. Unvalidated: the public functions check
-    first.
+    kernels). Where they have a successor-union or an ELL form, a policy larger than
+    ``memory_budget`` bytes is not stored: only ``V`` is, and the forward pass rebuilds the
+    policy. Otherwise a batch is planned in chunks of restarts whose policies fit
+    ``memory_budget``. Unvalidated: the public functions check first.
     """
     if np.ndim(weights) == 2 and compiled(mdp) and ell_arrays(mdp) is not None:
         initial = np.asarray(initial)
@@ -495,21 +534,35 @@ def soft_solution(mdp: MDP, weights: np.ndarray, initial: np.ndarray, memory_bud
                 np.concatenate([p[1] for p in parts], axis=0),
             )
     r = rewards(mdp, weights)
-    ell = ell_arrays(mdp) if compiled(mdp) and r.ndim == 2 else None
-    if ell is not None and 8 * r.size * mdp.horizon > check_memory_budget(memory_budget):
+    single = compiled(mdp) and r.ndim == 2
+    union = union_arrays(mdp) if single else None
+    ell = ell_arrays(mdp) if single and union is None else None
+    if (union or ell) is not None and 8 * r.size * mdp.horizon > check_memory_budget(
+        memory_budget
+    ):
         # the [H, A, S] policy alone exceeds the budget: keep only V [H+1, S] and rebuild the
-        # policy step by step in the forward pass (one more gather and exp per entry)
-        (idx, dat), (idx_t, dat_t), applicable = ell
+        # policy step by step in the forward pass (Q again, and one more exp per entry)
         H, A, S = mdp.horizon, mdp.n_actions, mdp.n_states
+        applicable = union[1] if union is not None else ell[2]
         V = np.empty((H + 1, S))
         V[H] = 0.0
         base = _kernels._masked(np.ascontiguousarray(r.reshape(-1), dtype=float), applicable)
         none = np.empty((0, A * S))
-        _cooperate(_kernels._backward_ell, (idx, dat, base, none, none, V, False, False), H, A * S)
         occ = np.zeros(A * S)
         d = np.array(initial, dtype=float)  # d_0, then each step's d_t
-        args = (idx, dat, idx_t, dat_t, base, V, d, np.empty((2, A * S)), occ)
-        _cooperate(_kernels._rebuilt_forward, args, H, A * S)
+        if union is not None:
+            uidx, uP, tidx, runs = union[0]
+            c = np.zeros((2, uP.shape[1] * S + 1))  # what each state sends, by parity
+            passes = [(_kernels._backward_union, (uidx, uP, runs, base, none, none, V, False,
+                                                  False)),
+                      (_kernels._rebuilt_union, (uidx, uP, runs, tidx, base, V, d, c, occ))]
+        else:
+            (idx, dat), (idx_t, dat_t), _ = ell
+            xs = np.empty((2, A * S))
+            passes = [(_kernels._backward_ell, (idx, dat, base, none, none, V, False, False)),
+                      (_kernels._rebuilt_forward, (idx, dat, idx_t, dat_t, base, V, d, xs, occ))]
+        for kernel, args in passes:  # fmt: skip
+            _cooperate(kernel, args, H, A * S)
         return V, feature_counts(mdp, occ.reshape(A, S))
     pi, V = soft_backward_probs(mdp, r)
     return V, feature_counts(mdp, forward_occupancy(mdp, pi, initial))

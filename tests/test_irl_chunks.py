@@ -38,7 +38,7 @@ def test_tiny_budget_gives_the_same_model_expectation_and_em():
     W = np.random.default_rng(3).normal(size=(6, 3))
     np.testing.assert_allclose(
         model_expected_features(mdp, W, memory_budget=1), model_expected_features(mdp, W),
-        rtol=1e-13, atol=1e-15,  # the rebuilt pass is on the ELL form, the stored one on the union
+        rtol=1e-13, atol=1e-15,  # the rebuilt policy is exp(Q - V), the stored one exp(Q - m) / sum
     )  # fmt: skip
     trajs = [t for t in TRAJS if _possible(mdp, t)]
     a = hidden_data_em(mdp, trajs, restarts=3, seed=1, max_iter=15)

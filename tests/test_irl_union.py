@@ -1,8 +1,10 @@
 """The successor-union form of the single-policy passes (irl/planning.py ``union_arrays``,
-irl/_kernels.py ``_backward_union``, ``_forward_union``): the tables hold exactly the MDP's
-transitions; the passes match the numpy references on shared-successor MDPs (padded slots,
-masks, ragged blocks, the libm exp fallback); threads change no bit; MDPs whose actions do
-not share successors keep the ELL form."""
+irl/_kernels.py ``_backward_union``, ``_forward_union``, ``_rebuilt_union``): the tables
+hold exactly the MDP's transitions; the passes, stored or rebuilt policy, match the numpy
+references on shared-successor MDPs (padded slots, masks, ragged blocks, the libm exp
+fallback, leftovers of the four-at-a-time sweeps), reading the probabilities state by state
+or in runs of states that share them (the same bits); threads change no bit; MDPs whose
+actions do not share successors keep the ELL form; the policy can go into a given array."""
 
 import numpy as np
 import pytest
@@ -18,31 +20,58 @@ from irl.planning import (
     soft_backward,
     soft_backward_numpy,
     soft_backward_probs,
+    soft_solution,
     union_arrays,
 )
 
 from .test_irl_kernels import mdp_around, sparse_mdp
 
 
-def shared_mdp(seed, S, A=4, H=7, K=5, mask=False, scale=1.0, gaps=0.15):
-    """Each state has 3 or 4 successors among its neighbours on a ring; every action spreads
-    over them with its own probabilities, and with probability ``gaps`` an action gives a
-    successor none (a zero slot of the union form)."""
+def shared_mdp(seed, S, A=4, H=7, K=5, mask=False, scale=1.0, gaps=0.15, most=4, runs=False):
+    """Each state has 3 to ``most`` successors among its neighbours on a ring; every action
+    spreads over them with its own probabilities, and with probability ``gaps`` an action
+    gives a successor none (a zero slot of the union form). With ``runs``, consecutive states
+    share their successors' offsets and probabilities for runs of 1 to about 100 states."""
     rng = np.random.default_rng(seed)
     rows, cols, vals = [], [], []
+    near = np.arange(-max(2, most // 2), max(2, most // 2) + 1)
+    left = 0
     for s in range(S):
-        nxt = (s + rng.choice(np.arange(-2, 3), size=rng.integers(3, 5), replace=False)) % S
+        if left == 0:
+            offsets = rng.choice(near, size=rng.integers(3, most + 1), replace=False)
+            probs = []
+            for _ in range(A):
+                p = rng.random(offsets.size) + 0.05
+                p[rng.random(offsets.size) < gaps] = 0.0
+                if not p.any():
+                    p[rng.integers(offsets.size)] = 1.0
+                probs.append(p / p.sum())
+            left = int(rng.geometric(1 / 40)) if runs else 1
+        left -= 1
+        nxt = (s + offsets) % S
         for a in range(A):
-            p = rng.random(nxt.size) + 0.05
-            p[rng.random(nxt.size) < gaps] = 0.0
-            if not p.any():
-                p[rng.integers(nxt.size)] = 1.0
             rows += [s * A + a] * nxt.size
             cols += list(nxt)
-            vals += list(p / p.sum())
+            vals += list(probs[a])
     T = sp.csr_matrix((vals, (rows, cols)), shape=(S * A, S))
     T.eliminate_zeros()
     return mdp_around(rng, T, H, K, mask, scale)
+
+
+@pytest.fixture(params=["uP", "runs"])
+def form(request, monkeypatch):
+    """The union kernels' two ways to read the probabilities: ``uP`` state by state, or the
+    runs of states that share them (every MDP taken in runs, down to runs of one state)."""
+    monkeypatch.setattr(planning, "RUN_MIN_LENGTH", 1 if request.param == "runs" else np.inf)
+    return request.param
+
+
+def union_mdp(seed, form, **setup):
+    """:func:`shared_mdp` in runs for the runs form, and a check that ``form`` is in use."""
+    mdp = shared_mdp(seed, runs=form == "runs", **setup)
+    union = union_arrays(mdp)
+    assert union is not None and (union[0][3][0].size > 0) == (form == "runs")
+    return mdp
 
 
 SETUPS = [
@@ -51,13 +80,16 @@ SETUPS = [
     dict(S=9, mask=True),
     dict(S=300, scale=60.0),  # action gaps beyond exp(-708): the libm fallback
     dict(S=40, H=1),
+    # the kernels take four successors, actions or predecessors a sweep: leftovers of each
+    dict(S=_kernels.BLOCK + 50, A=6, most=7, mask=True),
+    dict(S=60, A=3, most=5),
 ]
 
 
 @pytest.mark.parametrize("setup", SETUPS)
-def test_union_tables_hold_the_transitions(setup):
-    mdp = shared_mdp(1, **setup)
-    (uidx, uP, tidx), _ = union_arrays(mdp)
+def test_union_tables_hold_the_transitions(setup, form):
+    mdp = union_mdp(1, form, **setup)
+    (uidx, uP, tidx, (starts, pattern, patterns)), _ = union_arrays(mdp)
     S, A = mdp.n_states, mdp.n_actions
     Wu = uidx.shape[0]
     dense = np.zeros((A, S, S))
@@ -72,12 +104,16 @@ def test_union_tables_hold_the_transitions(setup):
     for s_to in range(S):
         for slot in tidx[:, s_to][tidx[:, s_to] < Wu * S]:
             assert uidx[slot // S, slot % S] == s_to
+    if form == "runs":  # the runs cover the states in order, each with its states' uP
+        assert starts[0] == 0 and starts[-1] == S and np.all(np.diff(starts) > 0)
+        for r in range(len(pattern)):
+            held = uP[:, :, starts[r] : starts[r + 1]]
+            np.testing.assert_array_equal(held, patterns[pattern[r]][:, :, None] + 0 * held)
 
 
 @pytest.mark.parametrize("setup", SETUPS)
-def test_union_passes_match_numpy(setup):
-    mdp = shared_mdp(2, **setup)
-    assert union_arrays(mdp) is not None
+def test_union_passes_match_numpy(setup, form):
+    mdp = union_mdp(2, form, **setup)
     w = np.random.default_rng(3).normal(size=mdp.n_features)
     r = rewards(mdp, w)
     log_pi, V = soft_backward(mdp, r)
@@ -94,15 +130,16 @@ def test_union_passes_match_numpy(setup):
 
 
 @pytest.mark.parametrize("setup", SETUPS[:3])
-def test_union_passes_are_bitwise_the_same_on_any_number_of_threads(monkeypatch, setup):
+def test_union_passes_are_bitwise_the_same_on_any_number_of_threads(monkeypatch, setup, form):
     monkeypatch.setattr(planning, "THREADS_MIN_ENTRIES", 1)
-    mdp = shared_mdp(4, **setup)
+    mdp = union_mdp(4, form, **setup)
     w = np.random.default_rng(5).normal(size=mdp.n_features)
 
     def passes():
         log_pi, V = soft_backward(mdp, rewards(mdp, w))
         pi, _ = soft_backward_probs(mdp, rewards(mdp, w))
-        return log_pi, V, pi, forward_occupancy(mdp, pi, mdp.initial)
+        rebuilt = soft_solution(mdp, w, mdp.initial, memory_budget=1)
+        return log_pi, V, pi, forward_occupancy(mdp, pi, mdp.initial), *rebuilt
 
     previous = set_threads(1)
     try:
@@ -116,9 +153,9 @@ def test_union_passes_are_bitwise_the_same_on_any_number_of_threads(monkeypatch,
 
 
 @pytest.mark.parametrize("me, n", [(0, 2), (1, 2), (2, 3)])
-def test_a_union_thread_alone_takes_every_block(me, n):
-    mdp = shared_mdp(6, S=_kernels.BLOCK * 4 + 3, H=6, mask=True)
-    (uidx, uP, tidx), app = union_arrays(mdp)
+def test_a_union_thread_alone_takes_every_block(me, n, form):
+    mdp = union_mdp(6, form, S=_kernels.BLOCK * 4 + 3, H=6, mask=True)
+    (uidx, uP, tidx, runs), app = union_arrays(mdp)
     H, AS, S = mdp.horizon, mdp.n_actions * mdp.n_states, mdp.n_states
     w = np.ones(mdp.n_features)
     pi_ref, V_ref = soft_backward_probs(mdp, rewards(mdp, w))
@@ -130,9 +167,15 @@ def test_a_union_thread_alone_takes_every_block(me, n):
     dt[0] = mdp.initial
     occ = np.zeros(AS)
     c = np.zeros((2, uP.shape[1] * S + 1))
+    none = np.empty((0, AS))
+    V2 = np.full((H + 1, S), np.nan)
+    V2[H] = 0.0
+    d, occ2, c2 = mdp.initial.copy(), np.zeros(AS), np.zeros_like(c)
     calls = [
-        (_kernels._backward_union, (uidx, uP, base, pi, np.empty((0, AS)), V, False)),
-        (_kernels._forward_union, (uP, tidx, pi_ref.reshape(H, AS), dt, c, occ)),
+        (_kernels._backward_union, (uidx, uP, runs, base, pi, none, V, False, True)),
+        (_kernels._forward_union, (uP, runs, tidx, pi_ref.reshape(H, AS), dt, c, occ)),
+        (_kernels._backward_union, (uidx, uP, runs, base, none, none, V2, False, False)),
+        (_kernels._rebuilt_union, (uidx, uP, runs, tidx, base, V2, d, c2, occ2)),
     ]
     for kernel, args in calls:
         sync = np.zeros(_kernels.sync_words(H, n), dtype=np.int64)
@@ -141,8 +184,56 @@ def test_a_union_thread_alone_takes_every_block(me, n):
     np.testing.assert_array_equal(pi, pi_ref.reshape(H, AS))
     np.testing.assert_array_equal(V, V_ref)
     np.testing.assert_array_equal(occ, occ_ref.reshape(-1))
+    np.testing.assert_array_equal(V2, V_ref)
+    _, mu = soft_solution(mdp, w, mdp.initial, memory_budget=1)
+    np.testing.assert_array_equal(occ2 @ mdp.features_flat, mu)
     assert np.all(np.isfinite(dt))
     np.testing.assert_allclose(dt.sum(axis=1), 1.0, rtol=1e-12)
+
+
+@pytest.mark.parametrize("setup", SETUPS)
+def test_the_union_policy_rebuilt_from_values_matches_the_stored_one(setup, form):
+    """``memory_budget=1``: only V kept, the forward pass rebuilds the policy on the union
+    form (Q again, then ``exp(Q - V)``)."""
+    mdp = union_mdp(3, form, **setup)
+    w = np.random.default_rng(4).normal(size=mdp.n_features)
+    V, mu = soft_solution(mdp, w, mdp.initial)
+    V1, mu1 = soft_solution(mdp, w, mdp.initial, memory_budget=1)
+    np.testing.assert_array_equal(V1, V)
+    # pi = exp(Q - V) instead of exp(Q - max) / sum: relative round-off of |V|, not of pi
+    tol = 1e-15 * max(1.0, np.abs(V).max())
+    np.testing.assert_allclose(mu1, mu, rtol=50 * tol, atol=50 * tol)
+    log_pi, _ = soft_backward_numpy(mdp, rewards(mdp, w))
+    occ = forward_occupancy_numpy(mdp, np.exp(log_pi), mdp.initial)
+    np.testing.assert_allclose(mu1, occ.reshape(-1) @ mdp.features_flat, rtol=50 * tol,
+                               atol=50 * tol)  # fmt: skip
+
+
+@pytest.mark.parametrize("setup", [SETUPS[0], SETUPS[4], SETUPS[5]])
+def test_runs_give_the_same_bits_as_uP(monkeypatch, setup):
+    """The runs form does the same multiply-adds in the same order as ``uP``."""
+    results = []
+    for length in (np.inf, 1):
+        monkeypatch.setattr(planning, "RUN_MIN_LENGTH", length)
+        mdp = shared_mdp(8, runs=True, **setup)
+        w = np.random.default_rng(9).normal(size=mdp.n_features)
+        r = rewards(mdp, w)
+        log_pi, V = soft_backward(mdp, r)
+        pi, _ = soft_backward_probs(mdp, r)
+        rebuilt = soft_solution(mdp, w, mdp.initial, memory_budget=1)
+        results.append((log_pi, V, pi, forward_occupancy(mdp, pi, mdp.initial), *rebuilt))
+    for a, b in zip(*results, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_a_grid_is_taken_in_runs():
+    """On a grid (the bench's), a state's probabilities depend only on which edges it
+    touches, in the union form's slot order: a few runs, used at the default length."""
+    from experiments.bench_irl import gridworld
+
+    starts, pattern, patterns = union_arrays(gridworld(1024, 3))[0][3]
+    assert len(pattern) == 7 and len(patterns) == 7
+    assert planning._runs(union_arrays(shared_mdp(1, S=300))[0][1])[0].size == 0
 
 
 def test_actions_with_their_own_successors_keep_the_ell_form():
@@ -176,3 +267,35 @@ def test_the_bench_profiles_the_union_pass():
     work, bounds = roofline(mdp)
     assert "800 gathers" in work and "1 thread:" in bounds and "the whole pass" in bounds
     assert "2 threads:" in roofline(mdp, 2)[1]
+
+
+@pytest.mark.parametrize("batch", [False, True])
+@pytest.mark.parametrize("in_numpy", [False, True])
+def test_the_policy_goes_into_out(monkeypatch, batch, in_numpy):
+    """``out`` receives the same policy as a fresh array, on every path (single reward on
+    the union form, a batch on the CSR kernels, numpy), and is what comes back."""
+    if in_numpy:
+        monkeypatch.setattr(planning, "compiled", lambda mdp: False)
+    mdp = shared_mdp(10, S=80)
+    K = mdp.n_features
+    w = np.random.default_rng(11).normal(size=(3, K) if batch else K)
+    r = rewards(mdp, w)
+    ref, V_ref = soft_backward_probs(mdp, r)
+    out = np.full(ref.shape, np.nan)
+    pi, V = soft_backward_probs(mdp, r, out=out)
+    assert pi is out
+    np.testing.assert_array_equal(out, ref)
+    np.testing.assert_array_equal(V, V_ref)
+
+
+def test_a_wrong_out_is_refused():
+    mdp = shared_mdp(12, S=30)
+    r = rewards(mdp, np.ones(mdp.n_features))
+    shape = (mdp.horizon,) + r.shape
+    bad = [np.zeros(shape[:-1] + (shape[-1] + 1,)), np.zeros(shape, dtype=np.float32),
+           np.zeros(shape[::-1]).T, [[0.0]]]  # fmt: skip
+    frozen = np.zeros(shape)
+    frozen.flags.writeable = False
+    for out in bad + [frozen]:
+        with pytest.raises(ValueError, match="out must be a writeable C-contiguous float64"):
+            soft_backward_probs(mdp, r, out=out)
