@@ -17,6 +17,8 @@
   steps, grasp hidden, 10 restarts), in a subprocess: wall time and peak RSS;
 * one EM call on the UAV grid (random 3x3 windows, N = 25, 10 restarts), with Newton
   M-steps (the default) and with L-BFGS-B alone;
+* the union kernels reading the probabilities per state or in runs of states that share
+  them, by the runs' length;
 * the kernels' compilation on a first call (empty numba cache) against a cached start.
 """
 
@@ -319,6 +321,50 @@ def roofline(mdp: MDP, threads: int = 1) -> tuple[str, str]:
     return work, bounds
 
 
+def ring_with_runs(run_length: int, n_states: int = 4096, horizon: int = 100, seed: int = 0):
+    """A ring of ``n_states`` states, 4 actions, each state's successors at offsets -64, -1,
+    +1, +64, and two random probability patterns taking turns every ``run_length`` states:
+    the union form's runs, of a chosen length."""
+    rng = np.random.default_rng(seed)
+    S, A = n_states, 4
+    patterns = rng.dirichlet(np.ones(4), size=(2, A))  # [2, A, 4]
+    s = np.repeat(np.arange(S), A * 4)
+    a = np.tile(np.repeat(np.arange(A), 4), S)
+    k = np.tile(np.arange(4), S * A)
+    successor = (s + np.array([-64, -1, 1, 64])[k]) % S
+    T = sp.csr_matrix((patterns[(s // run_length) % 2, a, k], (s * A + a, successor)),
+                      shape=(S * A, S))  # fmt: skip
+    return MDP(T, rng.normal(size=(S, A, 8)), np.full(S, 1.0 / S), horizon)
+
+
+def runs_against_uP(lengths=(1, 4, 16, 32, 64, 256)) -> list[str]:
+    """The stored-policy pass's two kernels in one thread on :func:`ring_with_runs`, reading
+    the probabilities from ``uP`` and from the runs, taking turns: where the runs pay
+    (:data:`irl.planning.RUN_MIN_LENGTH`)."""
+    w = np.linspace(-1, 1, 8)
+    lines = []
+    for length in lengths:
+        mdp = ring_with_runs(length)
+        (uidx, uP, tidx, _), app = planning.union_arrays(mdp)
+        forms = {"uP": planning._runs(uP, np.inf), "runs": planning._runs(uP, 1)}
+        base = _kernels._masked(np.ascontiguousarray(rewards(mdp, w).reshape(-1)), app)
+        bufs = {k: _pass_buffers(mdp, 1) for k in forms}
+
+        def run(k, mdp=mdp, uidx=uidx, uP=uP, tidx=tidx, base=base, bufs=bufs, forms=forms):
+            pi, V, d, c, occ, sync_b, sync_f = bufs[k]
+            _reset(mdp, bufs[k])
+            _kernels._backward_union(uidx, uP, forms[k], base, pi, pi[:0], V, False, True,
+                                     sync_b, 0, 1)  # fmt: skip
+            _kernels._forward_union(uP, forms[k], tidx, pi, d, c, occ, sync_f, 0, 1)
+
+        for k in forms:
+            run(k)
+        t = interleaved({k: (lambda k=k, run=run: run(k)) for k in forms}, 30)
+        lines.append(f"{length:>8} {t['uP'] * 1e3:10.2f} {t['runs'] * 1e3:10.2f} "
+                     f"{t['runs'] / t['uP']:9.2f}x")  # fmt: skip
+    return lines
+
+
 def batch_pass(mdp: MDP, W, q0, csr: bool) -> None:
     """The model expectation of a batch of restarts: restart by restart in the ELL kernels
     (:func:`irl.planning.soft_solution`) or all at once in the batched CSR kernels."""
@@ -472,6 +518,12 @@ def run(args) -> int:
         csr()
         t1, tb = best_time(ell, 5), best_time(csr, 5)
         print(f"{mdp.n_states:>8} {t1 * 1e3:14.2f} {tb * 1e3:11.2f} {tb / t1:11.1f}x")
+
+    print("\nthe stored-policy pass's kernels reading the probabilities from uP or in runs of "
+          "states sharing them (used from a mean run of irl.planning.RUN_MIN_LENGTH = "
+          f"{planning.RUN_MIN_LENGTH}): a 4 096-state ring, H = 100, one thread, taking turns")
+    print(f"{'run':>8} {'uP ms':>10} {'runs ms':>10} {'runs/uP':>10}")
+    print("\n".join(runs_against_uP()))
 
     H = args.estep_horizon
     print(

@@ -20,6 +20,7 @@ from pathlib import Path
 
 __all__ = [
     "Error",
+    "add_ball_count",
     "checked",
     "choice_list",
     "distinct_outputs",
@@ -79,6 +80,27 @@ positive_int = _named(integer(1), "positive_int")
 non_negative_int = _named(integer(0), "non_negative_int")
 #: A seed: a non-negative integer, as :class:`numpy.random.SeedSequence` takes.
 seed = _named(integer(0), "seed")
+
+
+def _balls_in_all(text: str) -> int:
+    """``--balls N``: ``N`` balls in all, a multiple of the 4 ball types; the value is the
+    number of each type (what ``--balls-per-type`` gives)."""
+    n = positive_int(text)
+    if n % 4:
+        raise Error(f"must be a multiple of 4 (the 4 ball types in equal numbers), got {n}")
+    return n // 4
+
+
+def add_ball_count(parser: argparse.ArgumentParser, default: int = 6, what: str = "") -> None:
+    """``--balls-per-type K`` (default ``default``) or ``--balls N`` (``N = 4 K`` in all), one
+    of the two, both read as ``args.balls_per_type``: ``--balls`` is an option of its own,
+    not an abbreviation of ``--balls-per-type``."""
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--balls-per-type", type=positive_int, default=default,
+                       help=f"balls of each type{what} ({default})")  # fmt: skip
+    group.add_argument("--balls", type=_named(_balls_in_all, "balls_in_all"),
+                       dest="balls_per_type", metavar="N",
+                       help=f"balls in all{what}, a multiple of 4 ({4 * default})")  # fmt: skip
 
 
 def finite_float(

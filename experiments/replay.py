@@ -246,8 +246,7 @@ def add_arguments(parser) -> None:
                         help="seed, as in table1 (default 0)")
     parser.add_argument("--out", type=options.output_file([".rrd"]), default="out/run.rrd",
                         help="recording path (default out/run.rrd)")
-    parser.add_argument("--balls-per-type", type=options.positive_int, default=6,
-                        help="balls of each type (6)")
+    options.add_ball_count(parser)
     parser.add_argument("--every", type=options.positive_int, default=10,
                         help="record every N physics steps")
     parser.add_argument("--restarts", type=options.positive_int, default=10,

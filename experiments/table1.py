@@ -61,8 +61,7 @@ def add_arguments(parser) -> None:
                         help="number of seeds (default 10)")
     parser.add_argument("--seed", type=options.seed, default=0, help="first seed (default 0)")
     executor.add_arguments(parser, workers=2)
-    parser.add_argument("--balls-per-type", type=options.positive_int, default=6,
-                        help="balls of each type (6)")
+    options.add_ball_count(parser)
     parser.add_argument("--restarts", type=options.positive_int, default=10,
                         help="EM restarts (default 10)")
     calibration.add_argument(parser)

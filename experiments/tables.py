@@ -200,8 +200,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--seeds", type=options.non_negative_int, default=10,
         help="demonstration sets for the ILE (10; 0 skips)"
     )
-    parser.add_argument("--balls-per-type", type=options.positive_int, default=6,
-                        help="balls of each type per demonstration (6)")
+    options.add_ball_count(parser, what=" per demonstration")
     parser.add_argument("--l2", type=options.non_negative_float, default=DEFAULT_L2,
                         help="ridge of the learners")
     parser.add_argument("--restarts", type=options.positive_int, default=10,

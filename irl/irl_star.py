@@ -46,7 +46,7 @@ from .planning import (
     one_hot_policy,
     rewards,
 )
-from .trajectory import Trajectory
+from .trajectory import Trajectory, as_observations
 from .validation import check_demonstrations, check_positive_int, check_seed
 
 
@@ -113,7 +113,7 @@ def irl_star(
         discount = check_discount(discount)
     trajectories = [trajectories] if isinstance(trajectories, Trajectory) else trajectories
     trajectories = list(trajectories) if isinstance(trajectories, Iterable) else trajectories
-    obs = check_demonstrations(mdp, trajectories)
+    obs = _observations(mdp, trajectories)
     fun, mu_e = _objective(mdp, trajectories, obs, visible, objective, discount)
     rng = np.random.default_rng(seed)
     starts = (
@@ -146,9 +146,17 @@ def irl_star_objective(
     if objective == "authors":
         discount = check_discount(discount)
     trajectories = [trajectories] if isinstance(trajectories, Trajectory) else list(trajectories)
-    obs = check_demonstrations(mdp, trajectories)
+    obs = _observations(mdp, trajectories)
     fun, _ = _objective(mdp, trajectories, obs, visible, objective, discount)
     return fun(check_weights(mdp, weights))
+
+
+def _observations(mdp: MDP, trajectories):
+    """The checked evidence, identical trajectories in one weighted row (memory follows the
+    distinct trajectories, not their number)."""
+    if not isinstance(trajectories, list) or not trajectories:
+        return check_demonstrations(mdp, trajectories)  # its error for what is not a list
+    return check_demonstrations(mdp, as_observations(mdp, trajectories, collapse=True))
 
 
 def _objective(mdp: MDP, trajectories, obs, visible, objective: str, discount):

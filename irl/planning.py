@@ -255,9 +255,10 @@ def _union(M: sp.csr_matrix, S: int, A: int):
 
 
 #: The union kernels take runs of consecutive states sharing their probabilities (a grid's
-#: interior rows) with the probabilities as constants when the runs are this long on average
-#: (``emirl bench irl``: at 1 024 grid states, runs of 10.7 on average, they are no faster)
-RUN_MIN_LENGTH = 32
+#: interior) with the probabilities as constants when the runs are this long on average;
+#: ``emirl bench irl`` times both ways by run length (here, over four runs: 0.95x to 1.10x
+#: the time of uP in runs of 32, 0.86x to 0.89x in runs of 64)
+RUN_MIN_LENGTH = 64
 
 
 def _runs(uP: np.ndarray, min_length: float = RUN_MIN_LENGTH):

@@ -53,15 +53,28 @@ LONG = ("table1", "tables", "uav", "calibrate", "replay")
 def test_long_commands_share_their_option_names(command):
     options = _options(command)
     assert "--no-progress" in options
-    assert "--balls" not in options  # the count is --balls-per-type wherever there is one
     if command in ("table1", "tables", "replay"):
         assert options["--calibration"].default is None  # the shipped file, everywhere
+        # the count: --balls-per-type, or --balls in all (its own option, not a prefix)
         assert options["--balls-per-type"].default == 6
+        assert options["--balls"].dest == "balls_per_type"
+    else:
+        assert "--balls" not in options and "--balls-per-type" not in options
     for option, action in options.items():
         default = action.default
         if option in ("--out", "--json", "--frames", "--save-demos") and default is not None:
             # default outputs go to out/, which git ignores; a string, checked like a given one
             assert isinstance(default, str) and Path(default).parts[0] == "out", (command, default)
+
+
+@pytest.mark.parametrize("command", ["table1", "tables", "replay"])
+def test_balls_counts_the_balls_in_all(command):
+    """``--balls 20000`` is 20 000 balls (5 000 of each type), not ``--balls-per-type 20000``
+    as an abbreviation would read it."""
+    parser = build_parser([command])
+    assert parser.parse_args([command, "--balls", "20000"]).balls_per_type == 5000
+    assert parser.parse_args([command, "--balls-per-type", "3"]).balls_per_type == 3
+    assert parser.parse_args([command]).balls_per_type == 6
 
 
 def test_write_json_makes_the_folder(tmp_path):

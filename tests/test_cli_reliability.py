@@ -82,6 +82,10 @@ NUMBERS = [
     (["tables", "--balls-per-type", "0"], "--balls-per-type"),
     (["table1", "--balls-per-type", "-2"], "--balls-per-type"),
     (["replay", "--balls-per-type", "1.5"], "--balls-per-type"),
+    (["tables", "--balls", "6"], "--balls"),  # not a multiple of the 4 types
+    (["table1", "--balls", "0"], "--balls"),
+    (["replay", "--balls", "2.5"], "--balls"),
+    (["tables", "--balls", "8", "--balls-per-type", "2"], "--balls"),  # one of the two
     (["bench", "irl", "--sizes", "100", "-4"], "--sizes"),
     (["bench", "irl", "--sizes", "1e3"], "--sizes"),
     (["bench", "irl", "--horizon", "0"], "--horizon"),

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import importlib
+
 import numpy as np
 import pytest
 
@@ -85,3 +87,25 @@ def test_bad_objective_and_discount(data):
         irl_star(mdp, trajs, discount=1.5)
     with pytest.raises(ValueError, match="objective"):
         irl_star_objective(mdp, trajs, [1, 1, 1], objective="x")
+
+
+@pytest.mark.parametrize("objective", ["authors", "regret"])
+def test_repeated_trajectories_are_evaluated_once(data, objective, monkeypatch):
+    """The evidence holds one weighted row per distinct trajectory (memory follows the
+    distinct ones), and the objective is the same as over every copy (by hand above)."""
+    module = importlib.import_module("irl.irl_star")  # not the function irl.irl_star
+    mdp, trajs, visible = data
+    many = trajs * 50
+    rows = []
+    build = module.check_demonstrations
+    monkeypatch.setattr(module, "check_demonstrations",
+                        lambda m, t: rows.append(build(m, t).n_rows) or build(m, t))  # fmt: skip
+    w = np.array([1.0, -2.0, 3.0])
+    got = irl_star_objective(mdp, many, w, visible, objective=objective)
+    assert rows == [len({(t.states, t.actions) for t in trajs})]
+    if objective == "authors":  # a sum over the observed pairs: every copy counts
+        np.testing.assert_allclose(got, authors_objective_by_hand(mdp, many, w, visible),
+                                   rtol=1e-9)  # fmt: skip
+    else:  # means over the pairs and trajectories: the copies change nothing
+        once = irl_star_objective(mdp, trajs, w, visible, objective=objective)
+        np.testing.assert_allclose(got, once, rtol=1e-12)
