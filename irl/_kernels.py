@@ -5,7 +5,9 @@ each time step into loops over the non-zero transitions. One reward vector: padd
 ``uint32`` indices, so no wrap-around test), a block of states gathered and then its
 log-sum-exp taken while in L1; or, where a state's actions share their successors (grids), the
 successor-union form (:func:`irl.planning.union_arrays`), which gathers each successor's value
-once per state and then does every action's multiply-adds contiguously. A batch of restarts:
+once per state and then does every action's multiply-adds contiguously, four rows a sweep,
+and, over runs of states that share their probabilities, with the probabilities as
+constants (:func:`_mix`). A batch of restarts:
 CSR (rows ``a*S + s``) with the batch ``B`` innermost. They are compiled on first use and
 cached on disk (``cache=True``; numba falls back to compiling in memory when its cache
 directory is not writable, and ``NUMBA_CACHE_DIR`` moves it).
