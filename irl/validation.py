@@ -177,46 +177,65 @@ def _describe(support: np.ndarray, limit: int = 8) -> str:
     return "one of {" + ", ".join(map(str, idx[:limit])) + more + "}"
 
 
+#: Bytes of working arrays per chunk of rows in the support pass of
+#: :func:`check_demonstrations` (its ``[A, S, rows]`` arrays are built a chunk at a time)
+SUPPORT_CHUNK_BYTES = 32 * 2**20
+
+
 def _check_possible(mdp: MDP, obs: Observations) -> None:
-    """Forward pass over supports; raises at the first impossible step of any trajectory."""
+    """Forward pass over supports; raises at the first impossible step of any trajectory.
+
+    Step by step over all rows (an impossible action before an impossible state, each at
+    its first row), the ``[A, S, rows]`` arrays a chunk of rows at a time
+    (:data:`SUPPORT_CHUNK_BYTES`), so memory follows the chunk, not the number of rows."""
     H = mdp.horizon
-    obs = obs.collapsed()  # once per distinct trajectory (memory O(rows), not O(N))
+    obs = obs.collapsed()  # once per distinct trajectory
     index = getattr(obs, "index", None)  # merged rows name their first trajectory
-    owner = np.arange(obs.state_ev.shape[2])
+    R = obs.state_ev.shape[2]
+    owner = np.arange(R)
     if index is not None:
         owner = np.unique(index, return_index=True)[1]
 
     def impossible(n: int, step: int, what: str) -> ValueError:
         return ValueError(f"trajectory {owner[n]}, step {step}: {what}")
 
-    Es = obs.state_ev > 0  # [H+1, S, N]
-    Ga = obs.action_ev > 0  # [H, A, N]
     app = mdp.applicable.T[:, :, None]  # [A, S, 1]
-    alpha = (mdp.initial[:, None] > 0) & Es[0]  # states possible at step t given the past
+    step = max(1, SUPPORT_CHUNK_BYTES // (9 * mdp.n_actions * mdp.n_states))
+    chunks = [slice(lo, min(lo + step, R)) for lo in range(0, R, step)]
+    alpha = (mdp.initial[:, None] > 0) & (obs.state_ev[0] > 0)  # [S, R]: possible given the past
     dead = np.flatnonzero(~alpha.any(axis=0))
     if dead.size:
         n = int(dead[0])
         raise impossible(
-            n, 0, f"the observed state {_describe(Es[0, :, n])} has probability 0 under the "
-            "MDP's initial distribution"
+            n, 0, f"the observed state {_describe(obs.state_ev[0, :, n] > 0)} has probability 0 "
+            "under the MDP's initial distribution"
         )  # fmt: skip
+
+    def joint_of(t, rows):
+        return alpha[None, :, rows] & app & (obs.action_ev[t][:, None, rows] > 0)  # [A, S, r]
+
     for t in range(H):
-        joint = alpha[None] & app & Ga[t][:, None, :]  # [A, S, N]
-        dead = np.flatnonzero(~joint.any(axis=(0, 1)))
-        if dead.size:
-            n = int(dead[0])
+        nxt = np.empty_like(alpha)
+        no_action, no_state = [], []
+        for rows in chunks:
+            joint = joint_of(t, rows)
+            no_action.extend(rows.start + np.flatnonzero(~joint.any(axis=(0, 1))))
+            nxt[:, rows] = (mdp.push_forward(joint.astype(float)) > 0) & (
+                obs.state_ev[t + 1][:, rows] > 0
+            )
+            no_state.extend(rows.start + np.flatnonzero(~nxt[:, rows].any(axis=0)))
+        if no_action:
+            n = int(no_action[0])
             raise impossible(
-                n, t, f"the observed action {_describe(Ga[t, :, n])} is not applicable in the "
-                f"state {_describe(alpha[:, n])} possible there"
+                n, t, f"the observed action {_describe(obs.action_ev[t, :, n] > 0)} is not "
+                f"applicable in the state {_describe(alpha[:, n])} possible there"
             )  # fmt: skip
-        nxt = (mdp.push_forward(joint.astype(float)) > 0) & Es[t + 1]  # [S, N]
-        dead = np.flatnonzero(~nxt.any(axis=0))
-        if dead.size:
-            n = int(dead[0])
-            came = joint[:, :, n]
+        if no_state:
+            n = int(no_state[0])
+            came = joint_of(t, slice(n, n + 1))[:, :, 0]
             raise impossible(
-                n, t + 1, f"the observed state {_describe(Es[t + 1, :, n])} has transition "
-                f"probability 0 from state {_describe(came.any(axis=0))} with action "
+                n, t + 1, f"the observed state {_describe(obs.state_ev[t + 1, :, n] > 0)} has "
+                f"transition probability 0 from state {_describe(came.any(axis=0))} with action "
                 f"{_describe(came.any(axis=1))} at step {t}"
             )  # fmt: skip
         alpha = nxt

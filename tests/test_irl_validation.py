@@ -1,5 +1,7 @@
 """Bad input raises a ValueError that says what is wrong."""
 
+import re
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -309,3 +311,37 @@ def test_wrong_types_are_also_value_errors_and_numpy_numbers_are_fine():
     )  # fmt: skip
     assert np.all(np.isfinite(res.weights))
     assert np.all(np.isfinite(maxent_irl(mdp, traj, max_weight=np.float32(10), maxiter=5).weights))
+
+
+@pytest.mark.parametrize("mdp_kw, trajs, match", IMPOSSIBLE)
+def test_the_support_pass_in_chunks_of_one_row_names_the_same_trajectory(
+    monkeypatch, mdp_kw, trajs, match
+):
+    """``check_demonstrations`` builds its ``[A, S, rows]`` arrays a chunk of rows at a time;
+    with one row a chunk, and good trajectories before and after, it still names the first
+    impossible step, an impossible action before an impossible state."""
+    from irl import validation
+
+    monkeypatch.setattr(validation, "SUPPORT_CHUNK_BYTES", 1)
+    mdp = to_zero_mdp(**mdp_kw)
+    good = Trajectory([0] * (mdp.horizon + 1), [0] * mdp.horizon)
+    if mdp.initial[0] > 0 and mdp.applicable[0, 0]:
+        shifted = re.sub(r"trajectory (\d+)", lambda m: f"trajectory {int(m[1]) + 1}", match)
+        with pytest.raises(ValueError, match=shifted):
+            validation.check_demonstrations(mdp, [good, *trajs, good])
+    with pytest.raises(ValueError, match=match):
+        validation.check_demonstrations(mdp, trajs)
+
+
+def test_an_impossible_action_is_named_before_an_impossible_state_of_a_row_before_it(
+    monkeypatch,
+):
+    from irl import validation
+
+    mdp = to_zero_mdp(applicable=MASK)
+    bad_state = Trajectory([0, 1, 0, 0], [0, 0, 0])  # step 1: state 1 after a move to 0
+    bad_action = Trajectory([0, 0, 0, 0], [1, 0, 0])  # step 0: action 1 not applicable in 0
+    for chunk in (1, validation.SUPPORT_CHUNK_BYTES):
+        monkeypatch.setattr(validation, "SUPPORT_CHUNK_BYTES", chunk)
+        with pytest.raises(ValueError, match=r"trajectory 1, step 0: the observed action 1"):
+            validation.check_demonstrations(mdp, [bad_state, bad_action])
