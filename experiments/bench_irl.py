@@ -227,10 +227,11 @@ def _stream_bandwidth(n_bytes: int, threads: int = 1) -> float:
     return 24 * n * reps / t
 
 
-def _warm_pass(mdp: MDP, base, bufs, threads: int, me: int) -> None:
+def _warm_pass(mdp: MDP, base, bufs, threads: int, me: int, runs=None) -> None:
     """The stored-policy pass's two kernels (union form) into the preallocated ``bufs``: no
-    allocation, no first touch of fresh memory."""
-    (uidx, uP, tidx, runs), _ = planning.union_arrays(mdp)
+    allocation, no first touch of fresh memory (``runs``: instead of the MDP's own)."""
+    (uidx, uP, tidx, own), _ = planning.union_arrays(mdp)
+    runs = own if runs is None else runs
     pi, V, d, c, occ, sync_b, sync_f = bufs
     _kernels._backward_union(uidx, uP, runs, base, pi, pi[:0], V, False, True, sync_b, me,
                              threads)
@@ -285,13 +286,12 @@ def roofline(mdp: MDP, threads: int = 1) -> tuple[str, str]:
         return _kernels._masked(np.ascontiguousarray(rewards(m, w).reshape(-1)), app)
 
     small = gridworld(256, H)
-    (su, sP, st, _), sapp = planning.union_arrays(small)  # in the same form as mdp's:
-    same_form = planning._runs(sP, min_length=1 if runs[0].size else np.inf)  # runs or uP
-    planning._UNION_CACHE[small] = ((su, sP, st, same_form), sapp)
+    small_uP = planning.union_arrays(small)[0][1]  # in the same form as mdp's, runs or uP:
+    same_form = planning._runs(small_uP, min_length=1 if runs[0].size else np.inf)
     own = [(base_of(small), _pass_buffers(small, 1)) for _ in range(threads)]
     def alone(i):
         _reset(small, own[i][1])
-        _warm_pass(small, *own[i], 1, 0)
+        _warm_pass(small, *own[i], 1, 0, runs=same_form)
 
     alone(0)
     t_small = interleaved({"s": lambda: _in_threads(threads, alone)}, 30)["s"]
@@ -345,17 +345,14 @@ def runs_against_uP(lengths=(1, 4, 16, 32, 64, 256)) -> list[str]:
     lines = []
     for length in lengths:
         mdp = ring_with_runs(length)
-        (uidx, uP, tidx, _), app = planning.union_arrays(mdp)
+        (_, uP, _, _), app = planning.union_arrays(mdp)
         forms = {"uP": planning._runs(uP, np.inf), "runs": planning._runs(uP, 1)}
         base = _kernels._masked(np.ascontiguousarray(rewards(mdp, w).reshape(-1)), app)
         bufs = {k: _pass_buffers(mdp, 1) for k in forms}
 
-        def run(k, mdp=mdp, uidx=uidx, uP=uP, tidx=tidx, base=base, bufs=bufs, forms=forms):
-            pi, V, d, c, occ, sync_b, sync_f = bufs[k]
+        def run(k, mdp=mdp, base=base, bufs=bufs, forms=forms):
             _reset(mdp, bufs[k])
-            _kernels._backward_union(uidx, uP, forms[k], base, pi, pi[:0], V, False, True,
-                                     sync_b, 0, 1)  # fmt: skip
-            _kernels._forward_union(uP, forms[k], tidx, pi, d, c, occ, sync_f, 0, 1)
+            _warm_pass(mdp, base, bufs[k], 1, 0, runs=forms[k])
 
         for k in forms:
             run(k)

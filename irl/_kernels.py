@@ -363,6 +363,20 @@ def soft_backward_ell(idx, dat, r, applicable, pi, log_pi, V, want_log):  # prag
                   np.zeros(sync_words(H, 1), dtype=np.int64), 0, 1)  # fmt: skip
 
 
+@_compiled(inline=True)
+def _block_softmax(q, n, nb, pi, log_pi, V, t, s0, m, lt, scratch, want_log, store):  # noqa
+    """The log-sum-exp of one block's Q-values ``q [A*nb]`` (states ``s0 .. s0+n``) at step
+    ``t`` of a backward pass: into ``pi[t]`` (and ``log_pi[t]`` if ``want_log``) and
+    ``V[t]``, or with ``store`` false into ``V[t]`` only (``scratch [A*nb]`` takes the
+    policy)."""
+    A, S = q.shape[0] // nb, V.shape[1]
+    if store:
+        lp = log_pi[t] if want_log else q
+        softmax_block(q, A, n, nb, pi[t], S, s0, V[t], s0, lp, m, lt, want_log)
+    else:
+        softmax_block(q, A, n, nb, scratch, nb, 0, V[t], s0, q, m, lt, False)
+
+
 @_compiled()
 def _backward_ell(idx, dat, base, pi, log_pi, V, want_log, store, sync, me, n_threads):  # noqa
     """The recursion of :func:`soft_backward_ell` from the masked rewards ``base`` and
@@ -381,11 +395,7 @@ def _backward_ell(idx, dat, base, pi, log_pi, V, want_log, store, sync, me, n_th
             if n == 0:
                 break
             _q_block(idx, dat, base, V[t + 1], t == H - 1, S, s0, n, nb, q)
-            if store:
-                lp = log_pi[t] if want_log else q
-                softmax_block(q, A, n, nb, pi[t], S, s0, V[t], s0, lp, m, lt, want_log)
-            else:
-                softmax_block(q, A, n, nb, scratch, nb, 0, V[t], s0, q, m, lt, False)
+            _block_softmax(q, n, nb, pi, log_pi, V, t, s0, m, lt, scratch, want_log, store)
             _finish(sync, k, me, n_threads)
         _await(sync, k, n_threads, S)
 
@@ -640,11 +650,7 @@ def _backward_union(uidx, uP, runs, base, pi, log_pi, V, want_log, store, sync, 
             if n == 0:
                 break
             _q_union(uidx, uP, runs, base, V[t + 1], t == H - 1, S, s0, n, nb, q, g)
-            if store:
-                lp = log_pi[t] if want_log else q
-                softmax_block(q, A, n, nb, pi[t], S, s0, V[t], s0, lp, m, lt, want_log)
-            else:
-                softmax_block(q, A, n, nb, scratch, nb, 0, V[t], s0, q, m, lt, False)
+            _block_softmax(q, n, nb, pi, log_pi, V, t, s0, m, lt, scratch, want_log, store)
             _finish(sync, k, me, n_threads)
         _await(sync, k, n_threads, S)
 

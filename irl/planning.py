@@ -301,21 +301,27 @@ def soft_backward(mdp: MDP, rewards: np.ndarray):
     return soft_backward_numpy(mdp, rewards)
 
 
+def _backward_start(mdp: MDP, rewards: np.ndarray, union, ell):
+    """What a single-reward backward pass on the union or ELL form starts from: the flat
+    rewards, ``-inf`` where inapplicable, and ``V [H+1, S]`` with ``V_H = 0``."""
+    applicable = union[1] if union is not None else ell[2]
+    r = np.ascontiguousarray(rewards.reshape(-1), dtype=float)
+    V = np.empty((mdp.horizon + 1, mdp.n_states))
+    V[-1] = 0.0
+    return _kernels._masked(r, applicable), V
+
+
 def _soft_kernel(mdp: MDP, rewards: np.ndarray, want_log: bool, out=None):
     H, A, S = mdp.horizon, mdp.n_actions, mdp.n_states
     union = union_arrays(mdp) if rewards.ndim == 2 else None
     ell = ell_arrays(mdp) if rewards.ndim == 2 and union is None else None
     if union is not None or ell is not None:
-        applicable = union[1] if union is not None else ell[2]
-        r = np.ascontiguousarray(rewards.reshape(-1), dtype=float)
+        base, V = _backward_start(mdp, rewards, union, ell)
         # allocated by numpy, which asks the OS for transparent huge pages on large arrays
         # (fewer page faults than numba's allocator, where the OS grants them)
         pi = np.empty((H, A, S)) if out is None else out
         log_pi = np.empty((H, A, S) if want_log else (0, A * S))
-        V = np.empty((H + 1, S))
-        V[H] = 0.0
-        out = (_kernels._masked(r, applicable), pi.reshape(H, A * S), log_pi.reshape(-1, A * S),
-               V, want_log)  # fmt: skip
+        out = (base, pi.reshape(H, A * S), log_pi.reshape(-1, A * S), V, want_log)
         if union is not None:
             uidx, uP, _, runs = union[0]
             kernel, args = _kernels._backward_union, (uidx, uP, runs) + out + (True,)
@@ -544,10 +550,7 @@ def soft_solution(mdp: MDP, weights: np.ndarray, initial: np.ndarray, memory_bud
         # the [H, A, S] policy alone exceeds the budget: keep only V [H+1, S] and rebuild the
         # policy step by step in the forward pass (Q again, and one more exp per entry)
         H, A, S = mdp.horizon, mdp.n_actions, mdp.n_states
-        applicable = union[1] if union is not None else ell[2]
-        V = np.empty((H + 1, S))
-        V[H] = 0.0
-        base = _kernels._masked(np.ascontiguousarray(r.reshape(-1), dtype=float), applicable)
+        base, V = _backward_start(mdp, r, union, ell)
         none = np.empty((0, A * S))
         occ = np.zeros(A * S)
         d = np.array(initial, dtype=float)  # d_0, then each step's d_t

@@ -91,7 +91,12 @@ def test_the_large_reward_setup_reaches_the_fallback():
 @pytest.mark.parametrize("setup", SETUPS)
 def test_policy_rebuilt_from_values_matches_the_stored_one(setup):
     """``memory_budget=1`` keeps only V and rebuilds the policy in the forward pass."""
-    mdp = sparse_mdp(3, **setup)
+    assert_rebuilt_matches_stored(sparse_mdp(3, **setup))
+
+
+def assert_rebuilt_matches_stored(mdp):
+    """``soft_solution`` with only V kept (``memory_budget=1``) against the stored policy
+    and the numpy recursions, at random weights."""
     w = np.random.default_rng(4).normal(size=mdp.n_features)
     V, mu = soft_solution(mdp, w, mdp.initial)
     V1, mu1 = soft_solution(mdp, w, mdp.initial, memory_budget=1)

@@ -24,7 +24,7 @@ from irl.planning import (
     union_arrays,
 )
 
-from .test_irl_kernels import mdp_around, sparse_mdp
+from .test_irl_kernels import assert_rebuilt_matches_stored, mdp_around, sparse_mdp
 
 
 def shared_mdp(seed, S, A=4, H=7, K=5, mask=False, scale=1.0, gaps=0.15, most=4, runs=False):
@@ -195,18 +195,7 @@ def test_a_union_thread_alone_takes_every_block(me, n, form):
 def test_the_union_policy_rebuilt_from_values_matches_the_stored_one(setup, form):
     """``memory_budget=1``: only V kept, the forward pass rebuilds the policy on the union
     form (Q again, then ``exp(Q - V)``)."""
-    mdp = union_mdp(3, form, **setup)
-    w = np.random.default_rng(4).normal(size=mdp.n_features)
-    V, mu = soft_solution(mdp, w, mdp.initial)
-    V1, mu1 = soft_solution(mdp, w, mdp.initial, memory_budget=1)
-    np.testing.assert_array_equal(V1, V)
-    # pi = exp(Q - V) instead of exp(Q - max) / sum: relative round-off of |V|, not of pi
-    tol = 1e-15 * max(1.0, np.abs(V).max())
-    np.testing.assert_allclose(mu1, mu, rtol=50 * tol, atol=50 * tol)
-    log_pi, _ = soft_backward_numpy(mdp, rewards(mdp, w))
-    occ = forward_occupancy_numpy(mdp, np.exp(log_pi), mdp.initial)
-    np.testing.assert_allclose(mu1, occ.reshape(-1) @ mdp.features_flat, rtol=50 * tol,
-                               atol=50 * tol)  # fmt: skip
+    assert_rebuilt_matches_stored(union_mdp(3, form, **setup))
 
 
 @pytest.mark.parametrize("setup", [SETUPS[0], SETUPS[4], SETUPS[5]])
